@@ -36,7 +36,8 @@ add_custom_command(
           ${CMAKE_SOURCE_DIR}/cmake/embed_schemas.cmake
   COMMENT "Embedding JSON schemas")
 
-file(GLOB HELISYNTH_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+file(GLOB HELISYNTH_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_SOURCE_DIR}/src/loop/*.cpp)
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
 target_include_directories(helisynth_core
   PUBLIC ${CMAKE_SOURCE_DIR}/include

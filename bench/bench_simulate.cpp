@@ -1,5 +1,7 @@
-// Closed-loop replay of the paper's 20 s scenario (MODEL.md section 6). Target (issue 3): the
-// 1 ms fixed-step RK4 run, 20,000 steps of the 16-state loop, in well under 20 ms.
+// Closed-loop replay of the paper's 20 s scenario (MODEL.md section 6) with the default
+// integrator (Boost.Odeint dopri5, rtol 1e-8, dense-output samples every scenario.step), and
+// the rk4 path at a step its step-doubling check accepts. Target: the default replay of the
+// paper's scenario in at most 20 ms.
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -21,49 +23,50 @@ ClosedLoopSpec replay_spec() {
                                           p.lmi.epsilon[1].value);
 }
 
-// The replay at the printed 1 ms step with psi(0) = 0.3 instead of 0.4: at 1 ms the printed
-// psi(0) drives the barrier terms beyond RK4's stability region (see the problem's
-// description), and a run that stops at 0.08 s would not measure the 20 s replay.
-ClosedLoopSpec one_ms_spec() {
+// The paper's scenario with h(0) = 5.5 and its printed 1 ms step (the samples; dopri5 chooses
+// its own steps).
+ClosedLoopSpec paper_spec() {
   ClosedLoopSpec spec = replay_spec();
   spec.scenario.step = 1e-3;
-  spec.scenario.initial_state(3) = 0.3;
+  spec.scenario.initial_state(0) = 5.5;
   return spec;
 }
 
 // Specs are built inside the benchmark (not at registration) so that loading the problem
 // file never runs during static initialisation.
 void replay(benchmark::State& state, ClosedLoopSpec (*make_spec)(), Law law,
-            Integrator integrator, int expected_steps) {
+            Integrator integrator, double rk4_step) {
   const ClosedLoopSpec spec = make_spec();
   SimulationSettings set;
   set.law = law;
   set.integrator = integrator;
+  if (integrator == Integrator::Rk4) {
+    set.step = rk4_step;
+    set.rtol = 1e-6;
+    set.atol = 1e-8;
+  }
   for (auto _ : state) {
     const helisynth::SimulationSummary s = helisynth::simulate(spec, set);
     benchmark::DoNotOptimize(s.max_e1_ratio.data());
-    if ((expected_steps > 0 && s.steps != expected_steps) || s.t_end != spec.scenario.horizon) {
+    if (!helisynth::decided(s) || s.t_end != spec.scenario.horizon) {
       state.SkipWithError("the replay stopped before the horizon");
       break;
     }
-    state.counters["steps"] = s.steps;
+    state.counters["steps"] = static_cast<double>(s.integration.steps);
+    state.counters["rejected"] = static_cast<double>(s.integration.rejected_steps);
   }
 }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(replay, paper_1ms_rk4_blf, &one_ms_spec, Law::Blf, Integrator::Rk4, 20000)
+BENCHMARK_CAPTURE(replay, paper_dopri5_blf, &paper_spec, Law::Blf, Integrator::Dopri5, 0.0)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(9);
-BENCHMARK_CAPTURE(replay, paper_1ms_rk4_quadratic, &one_ms_spec, Law::Quadratic,
-                  Integrator::Rk4, 20000)
+BENCHMARK_CAPTURE(replay, replay_file_dopri5_blf, &replay_spec, Law::Blf, Integrator::Dopri5, 0.0)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(9);
-BENCHMARK_CAPTURE(replay, replay_file_rk4_blf, &replay_spec, Law::Blf, Integrator::Rk4, 40000)
+BENCHMARK_CAPTURE(replay, paper_rk4_1e-4_blf, &paper_spec, Law::Blf, Integrator::Rk4, 1e-4)
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(9);
-BENCHMARK_CAPTURE(replay, replay_file_dopri5_blf, &replay_spec, Law::Blf, Integrator::Dopri5, 0)
-    ->Unit(benchmark::kMillisecond)
-    ->Repetitions(9);
+    ->Repetitions(5);
 
 BENCHMARK_MAIN();

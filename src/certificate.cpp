@@ -81,7 +81,7 @@ json matrix_to_json(const Eigen::MatrixXd& M) {
 }
 
 Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective objective, const SolveResult& res,
-                             bool replay) {
+                             bool replay, const SimulationSettings& replay_settings) {
   Certificate cert;
   cert.tool_version = HELISYNTH_VERSION;
   cert.problem = problem.document;
@@ -96,10 +96,11 @@ Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective o
   cert.lambda_max = res.lambda_max;
   cert.solver = res.info;
   cert.dual = res.dual;
+  cert.lmi_data = {problem.lmi.M1, problem.lmi.M2, problem.lmi.rate_box};
   if (replay && res.status == SolveStatus::Feasible && problem.scenario && problem.controller) {
     const ClosedLoopSpec spec = make_closed_loop_spec(problem, cert.gains.L1, cert.gains.L2,
                                                       cert.decision.epsilon[0], cert.decision.epsilon[1]);
-    SimulationSettings settings;
+    SimulationSettings settings = replay_settings;
     settings.law = problem.controller->law;
     cert.replay = to_json(simulate(spec, settings));
   }
@@ -151,6 +152,11 @@ json to_json(const Certificate& c) {
     for (const auto& b : c.dual) d.push_back({{"name", b.name}, {"Z", matrix_to_json(b.Z)}});
     j["dual"] = {{"blocks", d}};
   }
+  j["lmi_data"] = {{"M1", c.lmi_data.M1},
+                   {"M2", c.lmi_data.M2},
+                   {"rates", c.lmi_data.rates ? json::array({(*c.lmi_data.rates)(0), (*c.lmi_data.rates)(1),
+                                                             (*c.lmi_data.rates)(2)})
+                                              : json(nullptr)}};
   j["replay"] = c.replay ? *c.replay : json(nullptr);
   return j;
 }
@@ -229,6 +235,16 @@ Certificate certificate_from_json(const json& j) {
       if (b.Z.rows() != b.Z.cols()) throw InputError(p + "/Z", "must be square");
       c.dual.push_back(std::move(b));
     }
+  }
+  const json& ld = member(j, "lmi_data", "");
+  c.lmi_data.M1 = number(member(ld, "M1", "/lmi_data"), "/lmi_data/M1");
+  c.lmi_data.M2 = number(member(ld, "M2", "/lmi_data"), "/lmi_data/M2");
+  const json& rates = member(ld, "rates", "/lmi_data");
+  if (!rates.is_null()) {
+    if (!rates.is_array() || rates.size() != 3) throw InputError("/lmi_data/rates", "expected 3 numbers or null");
+    Eigen::Vector3d w;
+    for (std::size_t i = 0; i < 3; ++i) w(static_cast<Eigen::Index>(i)) = number(rates[i], "/lmi_data/rates/" + std::to_string(i));
+    c.lmi_data.rates = w;
   }
   auto r = j.find("replay");
   if (r != j.end() && !r->is_null()) c.replay = *r;

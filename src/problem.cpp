@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "helisynth/error.hpp"
+#include "helisynth/lipschitz.hpp"
 #include "json_schema.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/sha256.hpp"
@@ -597,11 +598,44 @@ int read_channels(const json& value, const std::string& path) {
   return static_cast<int>(value.get<std::int64_t>());
 }
 
-LmiParams read_lmi(const json& value, const std::string& path) {
+// The Lipschitz-type data: either M1 and M2 as numbers >= 0, or lmi.lipschitz.rates, a body-rate
+// box from which M1 = 0 and M2 follow (MODEL.md 4a). Exactly one of the two forms.
+void read_lipschitz_data(const json& object, const std::string& path, const Airframe& airframe,
+                         LmiParams& lmi) {
+  const json* M1 = member(object, "M1");
+  const json* M2 = member(object, "M2");
+  const json* lipschitz = member(object, "lipschitz");
+  if (lipschitz != nullptr) {
+    const std::string at = child(path, "lipschitz");
+    if (M1 != nullptr || M2 != nullptr) {
+      throw InputError(child(path, M1 != nullptr ? "M1" : "M2"),
+                       "give either M1 and M2 or lipschitz (which derives them), not both");
+    }
+    const json& box = object_at(*lipschitz, at);
+    lmi.rate_box = vector_of<3>(required_member(box, "rates", at), child(at, "rates"),
+                                positive_number);
+    if (lmi.channels != 4) {
+      throw InputError(at, "the rate box is the helicopter's (p, q, r): it needs lmi.channels = 4, got " +
+                               std::to_string(lmi.channels));
+    }
+    lmi.M1 = 0.0;
+    lmi.M2 = lipschitz_M2(airframe, *lmi.rate_box).M2;
+    return;
+  }
+  if (M1 == nullptr && M2 == nullptr) {
+    throw InputError(path, "missing the Lipschitz-type data: give M1 and M2, or lipschitz {rates}");
+  }
+  if (M1 == nullptr || M2 == nullptr) {
+    throw InputError(path, std::string("missing required key ") + quoted(M1 == nullptr ? "M1" : "M2") +
+                               " (M1 and M2 go together)");
+  }
+  lmi.M1 = nonnegative_number(*M1, child(path, "M1"));
+  lmi.M2 = nonnegative_number(*M2, child(path, "M2"));
+}
+
+LmiParams read_lmi(const json& value, const std::string& path, const Airframe& airframe) {
   const json& object = object_at(value, path);
   LmiParams lmi;
-  lmi.M1 = positive_number(required_member(object, "M1", path), child(path, "M1"));
-  lmi.M2 = positive_number(required_member(object, "M2", path), child(path, "M2"));
   if (const json* eps = member(object, "epsilon"))
     lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"));
   if (const json* objective = member(object, "objective")) {
@@ -620,6 +654,7 @@ LmiParams read_lmi(const json& value, const std::string& path) {
                      ? LmiLayout::Corrected
                      : LmiLayout::AsPrinted;
   }
+  read_lipschitz_data(object, path, airframe, lmi);
   return lmi;
 }
 
@@ -864,7 +899,7 @@ Problem problem_from_json(const nlohmann::json& doc) {
   problem.name = string_member(doc, "name", root);
   problem.description = string_member(doc, "description", root);
   problem.airframe = read_airframe(required_member(doc, "airframe", root), "/airframe");
-  problem.lmi = read_lmi(required_member(doc, "lmi", root), "/lmi");
+  problem.lmi = read_lmi(required_member(doc, "lmi", root), "/lmi", problem.airframe);
   if (const json* controller = member(doc, "controller")) {
     problem.controller = read_controller(*controller, "/controller");
   }

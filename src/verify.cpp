@@ -36,9 +36,13 @@ using nlohmann::json;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kUnitRoundoff = 0x1p-53;                           // u
 constexpr double kEta = std::numeric_limits<double>::denorm_min();  // 2^-1074
-// The replay is deterministic (fixed-step RK4, same inputs, same code); this only absorbs a
-// different compiler's contraction of a multiply-add.
+// The replay is deterministic (same integrator settings, same inputs, same code); this only
+// absorbs a different compiler's contraction of a multiply-add.
 constexpr double kReplayRtol = 1e-9;
+// Integration settings looser than these give a replay whose verdict could depend on them;
+// a certificate recording them is not replayed.
+constexpr double kLoosestReplayRtol = 1e-6;
+constexpr double kLoosestReplayAtol = 1e-8;
 
 std::string sci(double v) { return detail::sci3(v); }
 
@@ -425,18 +429,74 @@ bool close(double a, double b) {
   return std::fabs(a - b) <= kReplayRtol * std::max(std::fabs(a), std::fabs(b));
 }
 
+// The integration settings the certificate's replay records, if they are ones a verdict can
+// rest on.
+std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std::string& why) {
+  if (!cert.replay) {
+    why = "the certificate records no replay summary";
+    return std::nullopt;
+  }
+  const auto in = cert.replay->find("integration");
+  if (in == cert.replay->end() || !in->is_object()) {
+    why = "the recorded replay has no integration settings";
+    return std::nullopt;
+  }
+  SimulationSettings set;
+  const std::string method = in->value("method", "");
+  if (method != "dopri5" && method != "rk4") {
+    why = "recorded integration method '" + method + "' is not dopri5 or rk4";
+    return std::nullopt;
+  }
+  set.integrator = method == "rk4" ? Integrator::Rk4 : Integrator::Dopri5;
+  set.rtol = in->value("rtol", 0.0);
+  set.atol = in->value("atol", 0.0);
+  set.step = in->value("step", 0.0);
+  if (!(set.rtol > 0 && set.rtol <= kLoosestReplayRtol && set.atol > 0 &&
+        set.atol <= kLoosestReplayAtol && std::isfinite(set.step) && set.step >= 0)) {
+    why = "recorded integration settings (rtol " + sci(set.rtol) + ", atol " + sci(set.atol) +
+          ") are looser than rtol " + sci(kLoosestReplayRtol) + ", atol " +
+          sci(kLoosestReplayAtol) + ": a verdict would depend on them";
+    return std::nullopt;
+  }
+  return set;
+}
+
+// The LMI data the certificate claims to have been solved with must be at least what the
+// embedded airframe and rate box give (LMI (31) only gets harder as M1, M2 grow, since eps3,
+// eps4 > 0), and the proof then uses the recorded data.
+bool check_lmi_data(const Certificate& cert, const LmiParams& params, Checks& out) {
+  const LmiData& d = cert.lmi_data;
+  const bool same_box = d.rates.has_value() == params.rate_box.has_value() &&
+                        (!d.rates || *d.rates == *params.rate_box);
+  if (!same_box) {
+    out.add("lmi-data", false, "recorded rate box differs from the embedded problem's lmi.lipschitz");
+    return false;
+  }
+  const std::string numbers = "recorded M1 = " + num(d.M1) + ", M2 = " + num(d.M2) +
+                              "; from the problem M1 = " + num(params.M1) + ", M2 = " +
+                              num(params.M2) +
+                              (params.rate_box ? " (airframe over the rate box, rounded up)" : "");
+  if (!(d.M1 >= params.M1 && d.M2 >= params.M2 && std::isfinite(d.M1) && std::isfinite(d.M2))) {
+    out.add("lmi-data", false, "the LMI data is smaller than the problem's: " + numbers);
+    return false;
+  }
+  out.add("lmi-data", true, numbers);
+  return true;
+}
+
 void check_replay(const Certificate& cert, const Problem& problem, Checks& out) {
   if (!problem.scenario || !problem.controller) {
     out.add("replay", true, "no scenario: nothing to replay");
     return;
   }
+  std::string unusable;
+  const std::optional<SimulationSettings> recorded = recorded_settings(cert, unusable);
   SimulationSummary s;
   try {
     const ClosedLoopSpec spec = make_closed_loop_spec(
         problem, cert.gains.L1, cert.gains.L2, cert.decision.epsilon[0], cert.decision.epsilon[1]);
-    SimulationSettings settings;
+    SimulationSettings settings = recorded.value_or(SimulationSettings{});
     settings.law = problem.controller->law;
-    settings.integrator = Integrator::Rk4;
     s = simulate(spec, settings);
   } catch (const InputError& e) {
     out.add("replay", false, std::string("cannot replay the closed loop: ") + e.what());
@@ -451,21 +511,21 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
       ", max |F|^2/(M1|x1til|^2 + M2|x2til|^2) = " + num(s.max_lipschitz_ratio) +
       (s.max_lipschitz_ratio > 1.0 ? " (> 1: the LMI's Lipschitz-type bound did not hold along this run)" : "");
   std::string bad;
-  if (!s.constraints_held) {
-    bad = "the closed loop with the certified gains violates a constraint";
+  if (!decided(s)) {
+    bad = "the replay gives no verdict: " + s.failure->reason;
+  } else if (!s.constraints_held) {
+    bad = s.failure && s.failure->kind == FailureKind::Domain
+              ? "the closed loop with the certified gains leaves the certified domain"
+              : "the closed loop with the certified gains violates a constraint";
     if (s.failure) {
       bad += " at t = " + num(s.failure->time) +
              (s.failure->channel.empty() ? "" : " (" + s.failure->channel + ")") + ": " +
              s.failure->reason;
     }
   }
-  std::string why;
+  std::string why = unusable;
   std::optional<RecordedReplay> rec;
-  if (!cert.replay) {
-    why = "the certificate records no replay summary";
-  } else {
-    rec = read_recorded(*cert.replay, why);
-  }
+  if (why.empty()) rec = read_recorded(*cert.replay, why);
   if (rec) {
     if (rec->constraints_held != s.constraints_held) {
       why = std::string("recorded constraints_held = ") +
@@ -512,7 +572,11 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
 
   const bool decided = check_status(cert, out);
   if (problem && decided) {
-    const LmiParams& params = problem->lmi;
+    LmiParams params = problem->lmi;
+    if (cert.status == SolveStatus::Feasible && check_lmi_data(cert, params, out)) {
+      params.M1 = cert.lmi_data.M1;
+      params.M2 = cert.lmi_data.M2;
+    }
     if (cert.status == SolveStatus::Feasible) {
       if (check_variables(cert.decision, params, out)) {
         check_epsilon(cert.decision, params, out);

@@ -238,7 +238,12 @@ TEST(Integrators, Rk4AgreesWithDopri5OnThePaperScenario) {
     spec.scenario.horizon = 2.0;  // mid-transient: states are O(1), not converged
     SimulationSettings rk4;
     rk4.law = law;
-    SimulationSettings dp = rk4;
+    rk4.integrator = Integrator::Rk4;
+    rk4.step = 1e-4;
+    rk4.rtol = 1e-6;
+    rk4.atol = 1e-8;
+    SimulationSettings dp;
+    dp.law = law;
     dp.integrator = Integrator::Dopri5;
     dp.rtol = 1e-9;
     dp.atol = 1e-12;
@@ -257,9 +262,11 @@ TEST(Integrators, Rk4IsFourthOrder) {
   spec.scenario.horizon = 1.0;
   SimulationSettings set;
   set.law = Law::Quadratic;  // smooth everywhere, no barrier stiffness
+  set.integrator = Integrator::Rk4;
+  set.rtol = set.atol = 0.5;  // the step-doubling check is not what this measures
   std::vector<Eigen::Matrix<double, 16, 1>> end;
   for (double h : {0.02, 0.01, 0.005}) {
-    spec.scenario.step = h;
+    set.step = h;
     end.push_back(full_state(record(spec, set).back()));
   }
   const double order = std::log2((end[0] - end[1]).norm() / (end[1] - end[2]).norm());
@@ -279,7 +286,9 @@ TEST(Integrators, Dopri5MeetsItsTolerance) {
   const auto a = record(spec, loose, &sl);
   const auto b = record(spec, tight, &st);
   EXPECT_LE((full_state(a.back()) - full_state(b.back())).cwiseAbs().maxCoeff(), 1e-4);
-  EXPECT_LT(sl.steps, st.steps);
+  EXPECT_LT(sl.integration.steps, st.integration.steps);
+  EXPECT_LE(sl.integration.max_error_estimate, 1.0);
+  EXPECT_GT(sl.integration.max_error_estimate, 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -362,6 +371,8 @@ void check_lyapunov(ClosedLoopSpec spec, Law law) {
   spec.scenario.step = 1e-4;
   SimulationSettings set;
   set.law = law;
+  set.rtol = 1e-11;  // the difference quotient below sees the dense output's error
+  set.atol = 1e-13;
   SimulationSummary summary;
   const std::vector<Sample> samples = record(spec, set, &summary);
   ASSERT_TRUE(summary.constraints_held || law == Law::Quadratic);
@@ -403,7 +414,8 @@ TEST(Assumption1, PrintedPaperScenarioFailsAtTimeZeroOnAltitude) {
   EXPECT_EQ(s.failure->time, 0.0);
   EXPECT_EQ(s.failure->channel, "h");
   EXPECT_NE(s.failure->reason.find("Assumption 1"), std::string::npos) << s.failure->reason;
-  EXPECT_EQ(s.steps, 0);
+  EXPECT_EQ(s.failure->kind, FailureKind::Assumption);
+  EXPECT_EQ(s.integration.steps, 0);
   EXPECT_DOUBLE_EQ(s.max_e1_ratio(0), 1.0);  // |5 - 6| / 1
 }
 
@@ -415,7 +427,7 @@ TEST(Assumption1, QuadraticLawRecordsItAndRunsOn) {
   ASSERT_TRUE(s.failure.has_value());
   EXPECT_EQ(s.failure->time, 0.0);
   EXPECT_EQ(s.failure->channel, "h");
-  EXPECT_EQ(s.steps, 20000);
+  EXPECT_EQ(s.samples, 20001);  // measured, not enforced: it runs on
   EXPECT_DOUBLE_EQ(s.t_end, 20.0);
 }
 
@@ -439,7 +451,7 @@ TEST(Constraints, PaperGainsReplayHoldsUnderBlfAndNotUnderQuadratic) {
   const SimulationSummary blf = simulate(spec, SimulationSettings{});
   EXPECT_TRUE(blf.constraints_held);
   EXPECT_FALSE(blf.failure.has_value());
-  EXPECT_EQ(blf.steps, 40000);
+  EXPECT_EQ(blf.samples, 40001);
   EXPECT_LT(blf.max_e1_ratio.maxCoeff(), 0.9);
   EXPECT_LT(blf.max_e2_ratio.maxCoeff(), 0.5);
   EXPECT_LT(blf.final_abs_e1.maxCoeff(), 1e-4);
@@ -449,7 +461,7 @@ TEST(Constraints, PaperGainsReplayHoldsUnderBlfAndNotUnderQuadratic) {
   q.law = Law::Quadratic;
   const SimulationSummary quad = simulate(spec, q);
   EXPECT_FALSE(quad.constraints_held);
-  EXPECT_EQ(quad.steps, 40000);  // measured, not enforced: it runs on
+  EXPECT_DOUBLE_EQ(quad.t_end, 20.0);  // measured, not enforced: it runs on
   EXPECT_GT(quad.max_e1_ratio(3), 1.0);
   ASSERT_TRUE(quad.failure.has_value());
   EXPECT_EQ(quad.failure->channel, "psi");
@@ -464,7 +476,7 @@ TEST(Constraints, FasterObserverHoldsAtTheDefaultStep) {
   spec.L2 = 10.0 * Mat4::Identity();
   const SimulationSummary blf = simulate(spec, SimulationSettings{});
   EXPECT_TRUE(blf.constraints_held) << to_json(blf).dump();
-  EXPECT_EQ(blf.steps, 20000);
+  EXPECT_EQ(blf.samples, 20001);
   SimulationSettings q;
   q.law = Law::Quadratic;
   const SimulationSummary quad = simulate(spec, q);
@@ -472,37 +484,91 @@ TEST(Constraints, FasterObserverHoldsAtTheDefaultStep) {
   EXPECT_GT(std::max(quad.max_e1_ratio.maxCoeff(), quad.max_e2_ratio.maxCoeff()), 1.0);
 }
 
-TEST(Constraints, BlfStopsAtTheFirstViolation) {
-  // The replay at the printed 1 ms step: the barrier terms make the loop stiff
-  // (|lambda| ~ 3e3 1/s near t = 0.1 s), beyond RK4's stability limit 2.785/h, so e2 leaves
-  // its bound within 0.1 s and the run stops there.
+TEST(Constraints, Rk4AtThePrintedStepGivesNoVerdict) {
+  // At the printed 1 ms step the barrier terms make the loop stiff (|lambda| ~ 3e3 1/s near
+  // t = 0.1 s, beyond RK4's stability limit 2.785/h): fixed-step RK4 used to report an e2
+  // violation there that the adaptive integrator does not see. Its step-doubling check now
+  // refuses to give a verdict instead.
   ClosedLoopSpec spec = replay_spec();
   spec.scenario.step = 1e-3;
-  SimulationSummary s;
-  const std::vector<Sample> samples = record(spec, SimulationSettings{}, &s);
+  SimulationSettings rk4;
+  rk4.integrator = Integrator::Rk4;
+  rk4.rtol = 1e-6;
+  rk4.atol = 1e-8;
+  const SimulationSummary s = simulate(spec, rk4);
   ASSERT_TRUE(s.failure.has_value());
-  EXPECT_FALSE(s.constraints_held);
-  EXPECT_GT(s.failure->time, 0.0);
-  EXPECT_LT(s.failure->time, 0.2);
-  EXPECT_DOUBLE_EQ(s.t_end, s.failure->time);
-  EXPECT_EQ(s.steps, static_cast<int>(std::lround(s.failure->time / 1e-3)));
-  const std::set<std::string> e2_names = {"v", "p", "q", "r"};
-  EXPECT_TRUE(e2_names.count(s.failure->channel)) << s.failure->channel;
-  EXPECT_EQ(samples.size(), static_cast<std::size_t>(s.steps) + 1);
+  EXPECT_EQ(s.failure->kind, FailureKind::Integration);
+  EXPECT_FALSE(decided(s));
+  EXPECT_NE(s.failure->reason.find("use a smaller step"), std::string::npos) << s.failure->reason;
+  EXPECT_GT(s.integration.max_error_estimate, 1.0);
+  const SimulationSummary adaptive = simulate(spec, SimulationSettings{});
+  EXPECT_TRUE(adaptive.constraints_held) << to_json(adaptive).dump();
+}
+
+TEST(Constraints, FirstViolationIsLocatedOnTheDenseOutput) {
+  // The quadratic baseline leaves |e1_psi| < kb1_psi = 0.5 early in the replay. The reported
+  // time is where |e1_psi| first reaches 0.5, located on the dense output, so it does not
+  // depend on where the samples fall; the samples either side of it lie on either side of the
+  // bound.
+  ClosedLoopSpec spec = replay_spec();
+  spec.scenario.horizon = 1.0;
+  SimulationSettings q;
+  q.law = Law::Quadratic;
+  std::vector<double> times;
+  for (double step : {2e-3, 1e-3, 5e-4}) {
+    spec.scenario.step = step;
+    SimulationSummary s;
+    const std::vector<Sample> samples = record(spec, q, &s);
+    ASSERT_TRUE(s.failure.has_value());
+    EXPECT_EQ(s.failure->kind, FailureKind::Constraint);
+    EXPECT_EQ(s.failure->channel, "psi");
+    const double t = s.failure->time;
+    for (const Sample& k : samples) {
+      if (k.t < t) EXPECT_LT(std::abs(k.e1(3)), 0.5) << k.t;
+      if (k.t > t && k.t < t + 3 * step) EXPECT_GE(std::abs(k.e1(3)), 0.5) << k.t;
+    }
+    times.push_back(t);
+  }
+  EXPECT_NEAR(times[0], times[1], 1e-9);
+  EXPECT_NEAR(times[1], times[2], 1e-9);
 }
 
 TEST(Constraints, DomainViolationStopsEitherLaw) {
+  // A phi reference that sweeps past pi/2: cos(phi) cos(theta) reaches 0, where the thrust
+  // cannot act upward. Nothing in the dynamics (1) is singular there (u1, not Tm, drives v), so
+  // the integrator reaches the edge and the monitor stops the run under either law.
+  for (Law law : {Law::Quadratic, Law::Blf}) {
+    ClosedLoopSpec spec = replay_spec();
+    spec.scenario.reference[1] = {0.0, 2.0, 1.0, 0.0};
+    spec.controller.kb1(1) = 10.0;
+    spec.controller.kb2(1) = 100.0;
+    SimulationSettings set;
+    set.law = law;
+    const SimulationSummary s = simulate(spec, set);
+    ASSERT_TRUE(s.failure.has_value()) << to_string(law);
+    EXPECT_EQ(s.failure->kind, FailureKind::Plant) << s.failure->reason;
+    EXPECT_EQ(s.failure->channel, "phi");
+    EXPECT_LT(s.t_end, spec.scenario.horizon);
+    EXPECT_FALSE(s.constraints_held);
+  }
+}
+
+TEST(Constraints, StiffApproachToThetaHalfPiGivesNoVerdict) {
+  // theta -> pi/2 is a singularity of H(Omega) (tan theta): the loop grows stiff without
+  // bound and the explicit integrator's steps shrink with it. It must end without a verdict
+  // at its step limit, not with a verdict it cannot back.
   ClosedLoopSpec spec = replay_spec();
-  spec.scenario.reference[2] = {0.0, 2.0, 1.0, 0.0};  // theta reference sweeps past pi/2
+  spec.scenario.reference[2] = {0.0, 2.0, 1.0, 0.0};
   spec.controller.kb1(2) = 10.0;
   spec.controller.kb2(2) = 100.0;
   SimulationSettings q;
   q.law = Law::Quadratic;
+  q.max_steps = 50000;
   const SimulationSummary s = simulate(spec, q);
   ASSERT_TRUE(s.failure.has_value());
-  EXPECT_EQ(s.failure->channel, "");
-  EXPECT_LT(s.t_end, spec.scenario.horizon);
-  EXPECT_FALSE(s.constraints_held);
+  EXPECT_FALSE(decided(s));
+  EXPECT_NE(s.failure->reason.find("step limit"), std::string::npos) << s.failure->reason;
+  EXPECT_EQ(s.integration.steps, 50000);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -520,6 +586,7 @@ TEST(Summary, LipschitzRatioMatchesTheSamples) {
     const Eigen::Vector3d Jw = J.cwiseProduct(w);
     return Eigen::Vector3d(-(w.cross(Jw)).cwiseQuotient(J));
   };
+  spec.scenario.step = 1e-4;  // samples dense enough that the checked steps add little
   double expected = 0.0;
   const SimulationSummary s = simulate(spec, SimulationSettings{}, [&](const Sample& k) {
     const double bound = 0.2 * (k.x1 - k.x1hat).squaredNorm() + 0.3 * (k.x2 - k.x2hat).squaredNorm();
@@ -527,7 +594,9 @@ TEST(Summary, LipschitzRatioMatchesTheSamples) {
   });
   ASSERT_TRUE(s.constraints_held);
   EXPECT_GT(expected, 0.0);
-  EXPECT_NEAR(s.max_lipschitz_ratio, expected, 1e-12 * expected);
+  // The summary's maximum runs over the samples and the integrator's own steps.
+  EXPECT_GE(s.max_lipschitz_ratio, expected * (1 - 1e-12));
+  EXPECT_LE(s.max_lipschitz_ratio, expected * (1 + 1e-3));
 }
 
 TEST(Summary, JsonHasExactlyTheDocumentedKeys) {
@@ -536,7 +605,14 @@ TEST(Summary, JsonHasExactlyTheDocumentedKeys) {
   for (auto it = j.begin(); it != j.end(); ++it) keys.insert(it.key());
   EXPECT_EQ(keys, (std::set<std::string>{"constraints_held", "max_e1_ratio", "max_e2_ratio",
                                          "max_abs_u", "final_abs_e1", "final_abs_x2til",
-                                         "max_lipschitz_ratio", "t_end", "steps", "failure"}));
+                                         "max_lipschitz_ratio", "max_rate_ratio", "t_end",
+                                         "samples", "integration", "failure"}));
+  std::set<std::string> integration;
+  for (auto it = j["integration"].begin(); it != j["integration"].end(); ++it) integration.insert(it.key());
+  EXPECT_EQ(integration, (std::set<std::string>{"method", "rtol", "atol", "step", "steps",
+                                                "rejected_steps", "max_error_estimate"}));
+  EXPECT_EQ(j["integration"]["method"], "dopri5");
+  EXPECT_EQ(j["failure"]["kind"], "assumption");
   EXPECT_EQ(j["max_e1_ratio"].size(), 4u);
   EXPECT_EQ(j["failure"]["channel"], "h");
   EXPECT_EQ(j["failure"]["time"], 0.0);
@@ -635,13 +711,17 @@ TEST(Cli, SimulateWritesCsvAndJsonAndExitCodes) {
   std::ifstream js(json);
   const nlohmann::json summary = nlohmann::json::parse(js);
   EXPECT_TRUE(summary["constraints_held"].get<bool>());
-  EXPECT_EQ(rows, summary["steps"].get<std::size_t>() + 1);
+  EXPECT_EQ(rows, summary["samples"].get<std::size_t>());
 
   EXPECT_EQ(
       run_cli("simulate " + source_path("problems/aerospace2023.json") + " >/dev/null 2>&1"), 1);
   EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
-                    " --law quadratic --integrator dopri5 >/dev/null 2>&1"),
+                    " --law quadratic >/dev/null 2>&1"),
             1);
+  // rk4 at 1 ms: no verdict, exit 3.
+  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+                    " --integrator rk4 --step 1e-3 >/dev/null 2>&1"),
+            3);
   EXPECT_EQ(run_cli("simulate " + source_path("problems/aerospace2023.json") +
                     " --cert /nonexistent.json >/dev/null 2>&1"),
             2);

@@ -161,7 +161,7 @@ json json_of(const MatrixXd& M) {
   return rows;
 }
 
-const std::vector<std::string> kFeasibleChecks = {"digest",      "problem", "status", "variables",
+const std::vector<std::string> kFeasibleChecks = {"digest", "problem", "status", "lmi-data", "variables",
                                                   "epsilon",     "lmi-M",   "lmi-P",  "lmi-P1-eps5",
                                                   "lmi-P3-eps6", "gamma",   "gains",  "replay"};
 

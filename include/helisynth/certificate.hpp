@@ -7,12 +7,21 @@
 
 #include <nlohmann/json.hpp>
 
+#include "helisynth/closed_loop.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/solve.hpp"
 
 namespace helisynth {
 
 inline constexpr int kCertificateFormatVersion = 1;
+
+/// The Lipschitz-type data LMI (31) was solved with (lmi.M1, lmi.M2, or derived from the
+/// airframe over lmi.lipschitz's rate box).
+struct LmiData {
+  double M1 = 0.0;
+  double M2 = 0.0;
+  std::optional<Eigen::Vector3d> rates;
+};
 
 struct Certificate {
   int format_version = kCertificateFormatVersion;
@@ -29,15 +38,18 @@ struct Certificate {
   std::vector<double> lambda_max;
   SolveInfo solver;
   std::vector<DualBlock> dual;             // infeasible only
+  LmiData lmi_data;
   std::optional<nlohmann::json> replay;    // simulate summary when the problem has a scenario
 };
 
 /// The certificate of a solve: embedded problem and digest, variables, gains (feasible only),
 /// block eigenvalues, solver facts, dual matrices; with `replay` and a feasible result on a
 /// problem with controller and scenario, also the closed-loop summary with the certified
-/// gains and eps1, eps2 (RK4, the problem's law), which verify re-runs and compares.
+/// gains and eps1, eps2 (the problem's law, `replay_settings`), which verify re-runs and
+/// compares.
 Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective objective,
-                             const SolveResult& result, bool replay = true);
+                             const SolveResult& result, bool replay = true,
+                             const SimulationSettings& replay_settings = {});
 
 nlohmann::json to_json(const Certificate& c);
 

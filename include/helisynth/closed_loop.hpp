@@ -14,13 +14,34 @@
 
 namespace helisynth {
 
-enum class Integrator { Rk4, Dopri5 };
+/// How the closed loop is integrated. dopri5 (the default): Boost.Odeint's adaptive
+/// Dormand-Prince 5(4) with dense output, error-controlled at rtol/atol, every accepted step
+/// and every sample checked, a bound crossing located on the dense output. rk4: fixed step
+/// (the scenario's step unless `step` is set), each step checked by step doubling: when the
+/// estimate exceeds the tolerance the run gives no verdict (an integration failure).
+enum class Integrator { Dopri5, Rk4 };
 
 struct SimulationSettings {
   Law law = Law::Blf;
-  Integrator integrator = Integrator::Rk4;
-  double rtol = 1e-8;  // dopri5 only
+  Integrator integrator = Integrator::Dopri5;
+  double rtol = 1e-8;
   double atol = 1e-10;
+  double step = 0.0;         // rk4 only: 0 means scenario.step
+  long max_steps = 2000000;  // accepted steps before the run is stopped without a verdict
+};
+
+/// What the integration did, recorded with every replay so that it can be repeated.
+struct IntegrationInfo {
+  Integrator method = Integrator::Dopri5;
+  double rtol = 0.0;
+  double atol = 0.0;
+  double step = 0.0;  // rk4's fixed step (0 for dopri5)
+  long steps = 0;     // accepted steps
+  long rejected_steps = 0;
+  // Largest local error estimate of an accepted step, in units of the tolerance
+  // (atol + rtol |y|, max norm): at most 1 for dopri5 by construction; for rk4 the step-doubling
+  // estimate, above 1 only in a run that was refused.
+  double max_error_estimate = 0.0;
 };
 
 /// Everything the closed loop needs, resolved: gains and eps1, eps2 come from a certificate
@@ -35,6 +56,9 @@ struct ClosedLoopSpec {
   double eps2 = 1.0;
   double M1 = 0.0;  // the LMI's Lipschitz-type bounds, for the summary's max_lipschitz_ratio
   double M2 = 0.0;
+  // The body-rate box the LMI's M2 was derived over (lmi.lipschitz): x2 and x2hat must stay in
+  // it, or the run has left the domain the certificate was proven on.
+  std::optional<Eigen::Vector3d> rate_box;
 };
 
 /// One sample of the trajectory (for --csv and plots).
@@ -45,9 +69,22 @@ struct Sample {
   double Tm = 0.0;
 };
 
+/// Why a run failed. Only `Integration` gives no verdict on the closed loop itself.
+enum class FailureKind {
+  Assumption,   // Assumption 1: an initial error on or outside its bound
+  Constraint,   // |e1_i| reached kb1_i or |e2_i| reached kb2_i
+  Domain,       // x2 or x2hat left the certified body-rate box (lmi.lipschitz)
+  Plant,        // left the plant's domain: |theta| >= pi/2 or cos(phi) cos(theta) <= 0
+  NonFinite,    // a state or a controller output is not finite
+  Integration,  // the integrator could not deliver the requested accuracy: no verdict
+};
+const char* to_string(FailureKind);
+const char* to_string(Integrator);
+
 struct Failure {
   double time = 0.0;
-  std::string channel;  // "h", "phi", "theta", "psi", "v", "p", "q", "r" or "" (domain)
+  std::string channel;  // "h", "phi", "theta", "psi", "v", "p", "q", "r" or ""
+  FailureKind kind = FailureKind::Constraint;
   std::string reason;   // e.g. "|e1| = 1 >= kb1 = 1 (Assumption 1)"
 };
 
@@ -61,8 +98,12 @@ struct SimulationSummary {
   // max_t |F|^2 / (M1 |x1til|^2 + M2 |x2til|^2), F = f2(x2) - f2(x2hat): above 1, the
   // Lipschitz-type assumption of LMI (31) failed along this run (0 when M1 = M2 = 0).
   double max_lipschitz_ratio = 0.0;
+  // max_t |w_i| / rate_box_i over x2 and x2hat (0 without a rate box): at most 1 in a run
+  // that stayed in the certified domain.
+  Eigen::Vector3d max_rate_ratio = Eigen::Vector3d::Zero();
   double t_end = 0.0;
-  int steps = 0;
+  long samples = 0;  // points on the scenario.step grid (the CSV rows)
+  IntegrationInfo integration;
   // blf: what stopped the run. quadratic: what stopped it (domain, non-finite value), else
   // the first bound violation, after which the run went on (bounds are measured, not enforced).
   std::optional<Failure> failure;
@@ -103,8 +144,15 @@ Eigen::Matrix<double, 8, 1> plant_rhs(const Airframe& airframe,
                                       const Eigen::Matrix<double, 8, 1>& x, double Tm,
                                       const Eigen::Vector3d& tau);
 
-/// Runs the closed loop over [0, scenario.horizon]. `on_sample`, if set, sees every accepted
-/// step (and t = 0). Never throws for a failed run: the failure is in the summary.
+/// True when the run gave a verdict on the closed loop (held, or a real failure); false when
+/// the integrator could not deliver the accuracy asked for.
+inline bool decided(const SimulationSummary& s) {
+  return !s.failure || s.failure->kind != FailureKind::Integration;
+}
+
+/// Runs the closed loop over [0, scenario.horizon]. `on_sample`, if set, sees the samples
+/// t = 0, step, 2 step, ..., horizon (from the dense output; the integrator's own steps are
+/// independent of them). Never throws for a failed run: the failure is in the summary.
 SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings& settings,
                            const std::function<void(const Sample&)>& on_sample = {});
 

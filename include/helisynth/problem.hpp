@@ -32,8 +32,11 @@ enum class Objective { Feasibility, MaxDecay, AnalyticCenter };
 enum class LmiLayout { Corrected, AsPrinted };
 
 struct LmiParams {
-  double M1 = 0.0;  // Lipschitz-type bounds |F|^2 <= M1|x1til|^2 + M2|x2til|^2
+  double M1 = 0.0;  // Lipschitz-type bounds |F|^2 <= M1|x1til|^2 + M2|x2til|^2 (>= 0)
   double M2 = 0.0;
+  // lmi.lipschitz: the body-rate box |p|, |q|, |r| <= rate_box (rad/s) over which M1 = 0 and
+  // M2 were derived from the airframe (lipschitz.hpp); empty when the file gives M1, M2.
+  std::optional<Eigen::Vector3d> rate_box;
   std::array<EpsilonSpec, 6> epsilon{};
   Objective objective = Objective::Feasibility;
   double radius = 1e9;   // feasp's feasibility radius: |x|_2 <= radius

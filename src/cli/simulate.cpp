@@ -1,7 +1,8 @@
-// `helisynth simulate PROBLEM [--cert CERT] [--law blf|quadratic] [--integrator rk4|dopri5]
-//  [--rtol R] [--atol A] [--csv FILE] [--json]`: replays the closed loop of MODEL.md sections
+// `helisynth simulate PROBLEM [--cert CERT] [--law blf|quadratic] [--integrator dopri5|rk4]
+//  [--rtol R] [--atol A] [--step H] [--max-steps N] [--csv FILE] [--json]`: replays the closed loop of MODEL.md sections
 // 1-5 with certified or given observer gains and reports whether every constraint held.
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -26,13 +27,21 @@
 namespace helisynth::cli {
 namespace {
 
+constexpr double kRk4CheckRtol = 1e-6;
+constexpr double kRk4CheckAtol = 1e-8;
+
 struct SimulateOptions {
   std::string problem;
   std::string cert;
   std::string law;  // empty: the problem's controller.law
-  std::string integrator = "rk4";
+  std::string integrator = "dopri5";
   double rtol = SimulationSettings{}.rtol;
   double atol = SimulationSettings{}.atol;
+  bool rtol_given = false;
+  bool atol_given = false;
+  double step = 0.0;
+  long max_steps = SimulationSettings{}.max_steps;
+  double max_csv_mb = 2048;
   std::string csv;
   bool json = false;
 };
@@ -209,22 +218,35 @@ std::string vec_text(const Eigen::Vector4d& v) {
 
 void print_human(std::ostream& os, const SimulationSummary& s, const SimulationSettings& set,
                  const ResolvedGains& g) {
-  os << "simulate: law " << to_string(set.law) << ", integrator "
-     << (set.integrator == Integrator::Rk4 ? "rk4" : "dopri5") << ", gains from " << g.source
+  const IntegrationInfo& in = s.integration;
+  os << "simulate: law " << to_string(set.law) << ", gains from " << g.source
      << ", eps1 = " << g.eps1 << ", eps2 = " << g.eps2 << "\n";
-  os << "  t_end " << s.t_end << " s after " << s.steps << " steps\n";
+  os << "  integrator " << to_string(in.method) << " (rtol " << in.rtol << ", atol " << in.atol;
+  if (in.method == Integrator::Rk4) os << ", step " << in.step;
+  os << "): " << in.steps << " steps, " << in.rejected_steps
+     << " rejected, largest error estimate " << in.max_error_estimate << " of the tolerance\n";
+  os << "  t_end " << s.t_end << " s, " << s.samples << " samples\n";
   os << "  max |e1|/kb1 (h, phi, theta, psi) " << vec_text(s.max_e1_ratio) << "\n";
   os << "  max |e2|/kb2 (v, p, q, r)         " << vec_text(s.max_e2_ratio) << "\n";
   os << "  max |u| (u1, tau_x, tau_y, tau_z) " << vec_text(s.max_abs_u) << "\n";
   os << "  final |e1| " << vec_text(s.final_abs_e1) << ", final |x2 - x2hat| "
      << vec_text(s.final_abs_x2til) << "\n";
+  os << "  max |F|^2 / (M1 |x1til|^2 + M2 |x2til|^2) " << s.max_lipschitz_ratio << "\n";
+  if (s.max_rate_ratio.any()) {
+    os << "  max |w|/rate box (p, q, r) over x2, x2hat (" << s.max_rate_ratio(0) << ", "
+       << s.max_rate_ratio(1) << ", " << s.max_rate_ratio(2) << ")\n";
+  }
   if (s.failure) {
     os << "  failure at t = " << s.failure->time << " s"
        << (s.failure->channel.empty() ? std::string() : ", channel " + s.failure->channel)
        << ": " << s.failure->reason << "\n";
   }
-  os << (s.constraints_held ? "constraints held over the whole horizon\n"
-                            : "constraints NOT held\n");
+  if (!decided(s)) {
+    os << "no verdict: the integration could not deliver the accuracy asked for\n";
+  } else {
+    os << (s.constraints_held ? "constraints held over the whole horizon\n"
+                              : "constraints NOT held\n");
+  }
 }
 
 int run_simulate(const SimulateOptions& opt) {
@@ -237,9 +259,29 @@ int run_simulate(const SimulateOptions& opt) {
   set.law = spec.controller.law;
   if (opt.law == "quadratic") set.law = Law::Quadratic;
   if (opt.law == "blf") set.law = Law::Blf;
-  set.integrator = opt.integrator == "dopri5" ? Integrator::Dopri5 : Integrator::Rk4;
+  set.integrator = opt.integrator == "rk4" ? Integrator::Rk4 : Integrator::Dopri5;
   set.rtol = opt.rtol;
   set.atol = opt.atol;
+  if (set.integrator == Integrator::Rk4) {
+    // rk4's tolerances only check its fixed steps; unless given, they are the loosest ones
+    // verify accepts rather than dopri5's step control.
+    if (!opt.rtol_given) set.rtol = kRk4CheckRtol;
+    if (!opt.atol_given) set.atol = kRk4CheckAtol;
+  }
+  set.step = opt.step;
+  set.max_steps = opt.max_steps;
+
+  // The CSV has one row per sample (about 42 numbers of up to 24 characters): refuse, before
+  // writing anything, a file far larger than anyone plots.
+  const double step = set.integrator == Integrator::Rk4 && set.step > 0 ? set.step : spec.scenario.step;
+  const double rows = std::floor(spec.scenario.horizon / step) + 2;
+  const double estimated_mb = rows * 42 * 24 / 1e6;
+  if (!opt.csv.empty() && estimated_mb > opt.max_csv_mb) {
+    throw InputError("/scenario/step", "the CSV would have " + std::to_string(static_cast<long long>(rows)) +
+                                           " rows, up to " + std::to_string(static_cast<long long>(estimated_mb)) +
+                                           " MB, above --max-csv-mb " + std::to_string(static_cast<long long>(opt.max_csv_mb)) +
+                                           "; use a larger scenario.step or raise the limit");
+  }
 
   std::optional<CsvWriter> csv;
   if (!opt.csv.empty()) csv.emplace(opt.csv, spec.controller.kb1, spec.controller.kb2);
@@ -250,6 +292,7 @@ int run_simulate(const SimulateOptions& opt) {
 
   print_human(std::cerr, summary, set, g);
   if (opt.json) std::cout << to_json(summary).dump(2) << std::endl;
+  if (!decided(summary)) return kExitNumerical;
   return summary.constraints_held ? kExitOk : kExitNegative;
 }
 
@@ -258,7 +301,14 @@ int run_simulate(const SimulateOptions& opt) {
 void setup_simulate(CLI::App& app, Runner& run) {
   auto opt = std::make_shared<SimulateOptions>();
   CLI::App* sub = app.add_subcommand(
-      "simulate", "Replay the closed loop (plant, observer, controller) and check constraints");
+      "simulate",
+      "Replay the closed loop (plant, observer, controller) and check every constraint.\n"
+      "The default integrator is Boost.Odeint's adaptive Dormand-Prince 5(4): every accepted step\n"
+      "and every sample (scenario.step apart) is checked, and a crossing is located on the dense\n"
+      "output, so the verdict does not depend on scenario.step. With lmi.lipschitz the body rates\n"
+      "of x2 and x2hat must also stay in the certified box.\n"
+      "Exit: 0 every constraint held, 1 a constraint failed or the run left a domain, 2 bad input,\n"
+      "3 no verdict (rk4 step too large for its error estimate, or the step limit).");
   sub->add_option("PROBLEM", opt->problem, "problem file (JSON)")->required();
   sub->add_option("--cert", opt->cert,
                   "certificate whose gains L1, L2 and eps1, eps2 to use (default: the "
@@ -266,16 +316,28 @@ void setup_simulate(CLI::App& app, Runner& run) {
   sub->add_option("--law", opt->law, "controller law (default: the problem's controller.law)")
       ->check(CLI::IsMember({"blf", "quadratic"}));
   sub->add_option("--integrator", opt->integrator,
-                  "rk4: fixed step scenario.step; dopri5: adaptive Dormand-Prince 5(4)")
-      ->check(CLI::IsMember({"rk4", "dopri5"}))
+                  "dopri5: adaptive, error-controlled (default); rk4: fixed step (scenario.step or\n"
+                  "--step), refused (exit 3) where its step-doubling error estimate exceeds the tolerance")
+      ->check(CLI::IsMember({"dopri5", "rk4"}))
       ->capture_default_str();
-  sub->add_option("--rtol", opt->rtol, "dopri5 relative tolerance")
+  sub->add_option("--rtol", opt->rtol, "relative tolerance of dopri5's step control (rk4's step check: 1e-6)")
+      ->check(CLI::Range(1e-15, 0.1))
+      ->capture_default_str()
+      ->each([opt](const std::string&) { opt->rtol_given = true; });
+  sub->add_option("--atol", opt->atol, "absolute tolerance of dopri5's step control (rk4's step check: 1e-8)")
+      ->check(CLI::Range(1e-300, 0.1))
+      ->capture_default_str()
+      ->each([opt](const std::string&) { opt->atol_given = true; });
+  sub->add_option("--step", opt->step, "rk4's fixed step in s (default: scenario.step)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--max-steps", opt->max_steps,
+                  "accepted steps after which the run stops without a verdict (exit 3)")
+      ->check(CLI::Range(1L, 1000000000L))
+      ->capture_default_str();
+  sub->add_option("--max-csv-mb", opt->max_csv_mb, "refuse a --csv larger than this estimate")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  sub->add_option("--atol", opt->atol, "dopri5 absolute tolerance")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  sub->add_option("--csv", opt->csv, "write the trajectory, one row per step, to FILE");
+  sub->add_option("--csv", opt->csv, "write the trajectory, one row per sample (scenario.step apart), to FILE");
   sub->add_flag("--json", opt->json, "print the summary as JSON on stdout");
   sub->callback([opt, &run]() { run = [opt]() { return run_simulate(*opt); }; });
 }

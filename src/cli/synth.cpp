@@ -53,6 +53,13 @@ int run_synth(const SynthOptions& o) {
     log << "helisynth synth: " << (problem.name.empty() ? o.problem : problem.name) << "\n"
         << "  LMI (31): n = " << lmi.layout.n << ", " << lmi.layout.count << " variables, "
         << lmi.blocks.size() << " blocks, total size " << lmi.total_size() << "\n"
+        << "  Lipschitz-type data: M1 = " << problem.lmi.M1 << ", M2 = " << problem.lmi.M2;
+    if (problem.lmi.rate_box) {
+      const Eigen::Vector3d& b = *problem.lmi.rate_box;
+      log << " (from the airframe over |p| <= " << b(0) << ", |q| <= " << b(1) << ", |r| <= " << b(2)
+          << " rad/s, rounded up)";
+    }
+    log << "\n"
         << "  status: " << to_string(res.status) << "   t* = " << res.t << "  (dual bound " << res.t_lower
         << ")\n"
         << "  solver: " << res.info.outer_iterations << " centring steps, " << res.info.newton_iterations
@@ -67,7 +74,9 @@ int run_synth(const SynthOptions& o) {
       log << "  no strictly feasible point: t* > 0; the certificate carries the dual matrices Z_k\n";
     if (cert.replay) {
       const nlohmann::json& r = *cert.replay;
-      log << "  replay (" << to_string(problem.controller->law) << "): "
+      log << "  replay (" << to_string(problem.controller->law) << ", "
+          << r["integration"]["method"].get<std::string>() << ", " << r["integration"]["steps"].get<long>()
+          << " steps): "
           << (r.at("constraints_held").get<bool>() ? "every constraint held" : "a constraint failed");
       if (!r.at("failure").is_null())
         log << " at t = " << r["failure"]["time"].get<double>() << " (" << r["failure"]["channel"].get<std::string>()
@@ -84,6 +93,8 @@ int run_synth(const SynthOptions& o) {
     s["L1"] = res.status == SolveStatus::Feasible ? matrix_to_json(cert.gains.L1) : nlohmann::json(nullptr);
     s["L2"] = res.status == SolveStatus::Feasible ? matrix_to_json(cert.gains.L2) : nlohmann::json(nullptr);
     s["gamma"] = res.gamma;
+    s["M1"] = problem.lmi.M1;
+    s["M2"] = problem.lmi.M2;
     s["epsilon"] = std::vector<double>(cert.decision.epsilon.begin(), cert.decision.epsilon.end());
     nlohmann::json lm;
     for (std::size_t k = 0; k < lmi.blocks.size(); ++k) lm[lmi.blocks[k].name] = res.lambda_max[k];

@@ -1,0 +1,52 @@
+#pragma once
+// Internal: observer (6) and the output-feedback controller (12), (20) of MODEL.md sections 3
+// and 5, as one 16-state ODE right-hand side (plant x, x1hat, x2hat).
+#include "helisynth/closed_loop.hpp"
+#include "plant.hpp"
+
+namespace helisynth::loop {
+
+using LoopState = Eigen::Matrix<double, 16, 1>;  // plant x (8), x1hat (4), x2hat (4)
+
+/// The virtual control (12) and its derivatives by hand (the hot path).
+VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law,
+                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr);
+/// The same by forward-mode AutoDiff: the independent route the hand derivation is tested on.
+VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law law,
+                                  const Vec4& x1, const ReferenceSample& ref);
+
+/// One evaluation of the closed loop at (t, s): what the controller computes and the time
+/// derivative of the 16-state ODE.
+struct Eval {
+  ReferenceSample ref;
+  Vec4 e1, e2;
+  Vec4 u;  // (u1, tau_x, tau_y, tau_z)
+  double Tm = 0.0;
+  LoopState dsdt;
+};
+
+/// The right-hand side and nothing else: the controller sees y = x1 and the observer state
+/// only; the plant part of s (x2) is read solely to integrate the plant.
+class ClosedLoop {
+ public:
+  ClosedLoop(const ClosedLoopSpec& spec, Law law);
+
+  VirtualControl alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr) const;
+  void eval(double t, const LoopState& s, Eval& ev) const {
+    eval(reference_at(spec_.scenario, t), s, ev);
+  }
+  void eval(const ReferenceSample& ref, const LoopState& s, Eval& ev) const;
+
+  /// The start of the run: plant x(0) and the observer start of the scenario.
+  LoopState initial_state() const;
+
+  Law law() const { return law_; }
+  const ClosedLoopSpec& spec() const { return spec_; }
+
+ private:
+  const ClosedLoopSpec& spec_;
+  Law law_;
+  Vec4 kb1sq_, kb2sq_;
+};
+
+}  // namespace helisynth::loop

@@ -1,0 +1,36 @@
+#pragma once
+// Internal: the observer of a run (Odeint's sense): checks each point of the trajectory
+// against the plant's domain (MODEL.md 1), the bounds of section 5 and the certified rate box
+// of section 4a, and keeps the summary's maxima.
+#include <optional>
+
+#include "controller.hpp"
+
+namespace helisynth::loop {
+
+class Monitor {
+ public:
+  Monitor(const ClosedLoop& loop, SimulationSummary& summary) : loop_(loop), summary_(summary) {}
+
+  /// What would be news at this point: the first thing wrong that ends the run, or (quadratic
+  /// law) the first bound violation. Pure; integrators use it to locate a crossing.
+  std::optional<Failure> inspect(double t, const LoopState& s, const Eval& ev, bool initial) const;
+
+  /// Checks and records one point; returns false when the run must stop.
+  bool check(double t, const LoopState& s, const Eval& ev, bool initial);
+
+  /// Ends the run without a verdict (the integrator gave up).
+  void give_up(double t, const std::string& reason);
+
+  void finish();
+
+ private:
+  void record(double t, const LoopState& s, const Eval& ev);
+
+  const ClosedLoop& loop_;
+  SimulationSummary& summary_;
+  std::optional<Failure> stop_;
+  std::optional<Failure> first_violation_;
+};
+
+}  // namespace helisynth::loop

@@ -1,0 +1,199 @@
+// simulate(): resolves the closed loop of a problem and runs it with the chosen integrator.
+#include <cmath>
+#include <string>
+
+#include "../format.hpp"
+#include "helisynth/error.hpp"
+#include "integrator.hpp"
+
+namespace helisynth {
+namespace {
+
+using loop::Vec4;
+
+std::string fmt(double v) { return detail::num6(v); }
+
+nlohmann::json vec_json(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+void require_matrix(const Eigen::MatrixXd& M, const std::string& path) {
+  if (M.rows() != 4 || M.cols() != 4) {
+    throw InputError(path, "must be 4x4, got " + std::to_string(M.rows()) + "x" +
+                               std::to_string(M.cols()));
+  }
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      if (!std::isfinite(M(i, j))) {
+        throw InputError(path + "/" + std::to_string(i) + "/" + std::to_string(j),
+                         "must be finite");
+      }
+    }
+  }
+}
+
+void require_positive(double v, const std::string& path) {
+  if (!(std::isfinite(v) && v > 0.0)) {
+    throw InputError(path, "must be a finite number > 0, got " + fmt(v));
+  }
+}
+
+void require_tolerance(double v, const char* name) {
+  if (!(std::isfinite(v) && v > 0.0 && v < 1.0)) {
+    throw InputError("", std::string("--") + name + " must be a number in (0, 1), got " + fmt(v));
+  }
+}
+
+}  // namespace
+
+const char* to_string(FailureKind kind) {
+  switch (kind) {
+    case FailureKind::Assumption: return "assumption";
+    case FailureKind::Constraint: return "constraint";
+    case FailureKind::Domain: return "domain";
+    case FailureKind::Plant: return "plant";
+    case FailureKind::NonFinite: return "non-finite";
+    case FailureKind::Integration: return "integration";
+  }
+  return "constraint";
+}
+
+const char* to_string(Integrator integrator) {
+  return integrator == Integrator::Rk4 ? "rk4" : "dopri5";
+}
+
+ReferenceSample reference_at(const Scenario& scenario, double t) {
+  ReferenceSample r;
+  for (int i = 0; i < 4; ++i) {
+    const ReferenceChannel& c = scenario.reference[static_cast<std::size_t>(i)];
+    const double arg = c.frequency * t + c.phase;
+    const double s = std::sin(arg), co = std::cos(arg);
+    r.xd(i) = c.offset + c.amplitude * s;
+    r.xd_dot(i) = c.amplitude * c.frequency * co;
+    r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
+  }
+  return r;
+}
+
+nlohmann::json to_json(const SimulationSummary& s) {
+  nlohmann::json failure = nullptr;
+  if (s.failure) {
+    failure = {{"time", s.failure->time},
+               {"channel", s.failure->channel},
+               {"kind", to_string(s.failure->kind)},
+               {"reason", s.failure->reason}};
+  }
+  const IntegrationInfo& in = s.integration;
+  return {{"constraints_held", s.constraints_held},
+          {"max_e1_ratio", vec_json(s.max_e1_ratio)},
+          {"max_e2_ratio", vec_json(s.max_e2_ratio)},
+          {"max_abs_u", vec_json(s.max_abs_u)},
+          {"final_abs_e1", vec_json(s.final_abs_e1)},
+          {"final_abs_x2til", vec_json(s.final_abs_x2til)},
+          {"max_lipschitz_ratio", s.max_lipschitz_ratio},
+          {"max_rate_ratio", vec_json(s.max_rate_ratio)},
+          {"t_end", s.t_end},
+          {"samples", s.samples},
+          {"integration",
+           {{"method", to_string(in.method)},
+            {"rtol", in.rtol},
+            {"atol", in.atol},
+            {"step", in.step},
+            {"steps", in.steps},
+            {"rejected_steps", in.rejected_steps},
+            {"max_error_estimate", in.max_error_estimate}}},
+          {"failure", failure}};
+}
+
+ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::MatrixXd& L1,
+                                     const Eigen::MatrixXd& L2, double eps1, double eps2) {
+  if (!problem.controller) throw InputError("/controller", "missing: the closed loop needs it");
+  if (!problem.scenario) throw InputError("/scenario", "missing: the closed loop needs it");
+  if (problem.lmi.channels != 4) {
+    throw InputError("/lmi/channels", "the helicopter closed loop has 4 channels, got " +
+                                          std::to_string(problem.lmi.channels));
+  }
+  require_matrix(L1, "/gains/L1");
+  require_matrix(L2, "/gains/L2");
+  require_positive(eps1, "/lmi/epsilon/0");
+  require_positive(eps2, "/lmi/epsilon/1");
+  require_positive(problem.airframe.mass, "/airframe/mass");
+  if (!std::isfinite(problem.airframe.gravity)) {
+    throw InputError("/airframe/gravity", "must be finite");
+  }
+  for (int i = 0; i < 3; ++i) {
+    require_positive(problem.airframe.inertia(i), "/airframe/inertia/" + std::to_string(i));
+  }
+  const ControllerParams& c = *problem.controller;
+  require_positive(c.k1, "/controller/k1");
+  require_positive(c.k2, "/controller/k2");
+  for (int i = 0; i < 4; ++i) {
+    require_positive(c.kb1(i), "/controller/kb1/" + std::to_string(i));
+    require_positive(c.kb2(i), "/controller/kb2/" + std::to_string(i));
+  }
+  const Scenario& sc = *problem.scenario;
+  require_positive(sc.step, "/scenario/step");
+  if (!(std::isfinite(sc.horizon) && sc.horizon >= 0.0)) {
+    throw InputError("/scenario/horizon", "must be a finite number >= 0, got " + fmt(sc.horizon));
+  }
+  if (!sc.initial_state.allFinite()) {
+    throw InputError("/scenario/initial_state", "must be finite");
+  }
+
+  ClosedLoopSpec spec;
+  spec.airframe = problem.airframe;
+  spec.controller = c;
+  spec.scenario = sc;
+  spec.L1 = L1;
+  spec.L2 = L2;
+  spec.eps1 = eps1;
+  spec.eps2 = eps2;
+  spec.M1 = problem.lmi.M1;
+  spec.M2 = problem.lmi.M2;
+  spec.rate_box = problem.lmi.rate_box;
+  return spec;
+}
+
+SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings& settings,
+                           const std::function<void(const Sample&)>& on_sample) {
+  if (!(std::isfinite(spec.scenario.step) && spec.scenario.step > 0.0)) {
+    throw InputError("/scenario/step", "must be a finite number > 0");
+  }
+  require_tolerance(settings.rtol, "rtol");
+  require_tolerance(settings.atol, "atol");
+  if (!(std::isfinite(settings.step) && settings.step >= 0.0)) {
+    throw InputError("", "--step must be a finite number > 0, got " + fmt(settings.step));
+  }
+  if (settings.max_steps < 1) throw InputError("", "--max-steps must be at least 1");
+  SimulationSummary summary;
+  const loop::ClosedLoop cl(spec, settings.law);
+  loop::Monitor monitor(cl, summary);
+  loop::SampleSink sink;
+  if (on_sample) {
+    sink = [&on_sample](double t, const loop::LoopState& s, const loop::Eval& ev) {
+      Sample smp;
+      smp.t = t;
+      smp.x1 = s.segment<4>(0);
+      smp.x2 = s.segment<4>(4);
+      smp.x1hat = s.segment<4>(8);
+      smp.x2hat = s.segment<4>(12);
+      smp.xd = ev.ref.xd;
+      smp.e1 = ev.e1;
+      smp.e2 = ev.e2;
+      smp.u = ev.u;
+      smp.Tm = ev.Tm;
+      on_sample(smp);
+    };
+  }
+  if (settings.integrator == Integrator::Rk4) {
+    loop::run_rk4(cl, settings, monitor, summary, sink);
+  } else {
+    loop::run_dopri5(cl, settings, monitor, summary, sink);
+  }
+  monitor.finish();
+  return summary;
+}
+
+}  // namespace helisynth
