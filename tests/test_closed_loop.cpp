@@ -572,6 +572,55 @@ TEST(Constraints, StiffApproachToThetaHalfPiGivesNoVerdict) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The certified rate box of lmi.lipschitz: x2 and x2hat must stay in it.
+
+TEST(RateBox, RunStartingOutsideItFailsAtTimeZero) {
+  ClosedLoopSpec spec = replay_spec();  // p(0) = 0.8
+  spec.rate_box = Eigen::Vector3d(0.5, 2.0, 2.0);
+  spec.scenario.observer_init = ObserverInit::Explicit;
+  spec.scenario.x1hat0 = spec.scenario.initial_state.head<4>();
+  spec.scenario.x2hat0 = spec.scenario.initial_state.tail<4>();
+  const SimulationSummary s = simulate(spec, SimulationSettings{});
+  ASSERT_TRUE(s.failure.has_value());
+  EXPECT_EQ(s.failure->time, 0.0);
+  EXPECT_EQ(s.failure->kind, FailureKind::Domain);
+  EXPECT_EQ(s.failure->channel, "p");
+  EXPECT_NE(s.failure->reason.find("left the certified domain: |p| = 0.8"), std::string::npos)
+      << s.failure->reason;
+}
+
+TEST(RateBox, ObserverStateCountsToo) {
+  // x2 = (0, 0.8, 0.3, 1) is inside, x2hat(0) = alpha(0) has p_hat = -1.33: outside.
+  ClosedLoopSpec spec = replay_spec();
+  spec.rate_box = Eigen::Vector3d(0.9, 0.9, 1.1);
+  const SimulationSummary s = simulate(spec, SimulationSettings{});
+  ASSERT_TRUE(s.failure.has_value());
+  EXPECT_EQ(s.failure->time, 0.0);
+  EXPECT_EQ(s.failure->kind, FailureKind::Domain);
+  EXPECT_EQ(s.failure->channel, "p");
+  EXPECT_NE(s.failure->reason.find("|phat|"), std::string::npos) << s.failure->reason;
+}
+
+TEST(RateBox, RatioIsReportedAndOneAtTheEdge) {
+  // A box just large enough for the run: every ratio <= 1 and one of them close to it.
+  ClosedLoopSpec spec = replay_spec();
+  spec.rate_box = Eigen::Vector3d(100, 100, 100);
+  const SimulationSummary wide = simulate(spec, SimulationSettings{});
+  ASSERT_TRUE(wide.constraints_held);
+  const Eigen::Vector3d peak = wide.max_rate_ratio * 100.0;  // max |w_i| over x2 and x2hat
+  spec.rate_box = peak * (1 + 1e-9);
+  const SimulationSummary tight = simulate(spec, SimulationSettings{});
+  EXPECT_TRUE(tight.constraints_held) << to_json(tight).dump();
+  EXPECT_LE(tight.max_rate_ratio.maxCoeff(), 1.0);
+  EXPECT_GE(tight.max_rate_ratio.minCoeff(), 1.0 - 1e-8);
+  (*spec.rate_box)(2) = peak(2) * (1 - 1e-3);
+  const SimulationSummary out = simulate(spec, SimulationSettings{});
+  ASSERT_TRUE(out.failure.has_value());
+  EXPECT_EQ(out.failure->channel, "r");
+  EXPECT_EQ(out.failure->kind, FailureKind::Domain);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Summary JSON and spec validation.
 
 // max_lipschitz_ratio against the samples: F = f2(x2) - f2(x2hat) with f2 = (0, -J^-1 (w x Jw))

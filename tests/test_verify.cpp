@@ -23,6 +23,7 @@
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/lipschitz.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
@@ -425,6 +426,81 @@ TEST(VerifyReplay, ChangedFixedEpsilonRejected) {
   const Verdict v = verify(cert);
   EXPECT_TRUE(failed(v).count("epsilon")) << report(v);
   EXPECT_NE(find(v, "epsilon")->detail.find("eps1 = 1.5"), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// LMI data from the airframe (lmi.lipschitz): what the certificate records is re-derived.
+
+// scenario_problem() with M1 = 0 and M2 from the airframe over the rate box |w_i| <= rate.
+json lipschitz_problem(double rate) {
+  json doc = scenario_problem();
+  doc["name"] = "lipschitz-box";
+  doc["lmi"].erase("M1");
+  doc["lmi"].erase("M2");
+  doc["lmi"]["lipschitz"] = {{"rates", {rate, rate, rate}}};
+  return doc;
+}
+
+// At 0.4 rad/s the LMI is feasible and the replay stays inside the box (largest rate about
+// 0.6 of it); at 0.2 rad/s the LMI is feasible too but r leaves the box.
+const Built& in_box() {
+  static const Built b = build_certificate(lipschitz_problem(0.4));
+  return b;
+}
+
+TEST(VerifyLmiData, CertificateFromTheAirframeAccepted) {
+  const Built& b = in_box();
+  ASSERT_EQ(b.result.status, SolveStatus::Feasible);
+  const Verdict v = verify(b.certificate);
+  ASSERT_TRUE(v.valid) << report(v);
+  Airframe a;
+  a.mass = 8;
+  a.inertia << 0.26, 0.35, 0.29;
+  EXPECT_EQ(b.certificate["lmi_data"]["M1"].get<double>(), 0.0);
+  EXPECT_EQ(b.certificate["lmi_data"]["M2"].get<double>(),
+            lipschitz_M2(a, Eigen::Vector3d::Constant(0.4)).M2);
+  const json& r = b.certificate["replay"];
+  for (int i = 0; i < 3; ++i) EXPECT_LE(r["max_rate_ratio"][i].get<double>(), 1.0);
+  // Inside the box the Lipschitz-type bound holds by construction.
+  EXPECT_LE(r["max_lipschitz_ratio"].get<double>(), 1.0);
+  EXPECT_NE(find(v, "lmi-data")->detail.find("rounded up"), std::string::npos);
+}
+
+TEST(VerifyLmiData, RecordedM2BelowTheAirframesRejected) {
+  json cert = in_box().certificate;
+  cert["lmi_data"]["M2"] = cert["lmi_data"]["M2"].get<double>() * (1 - 1e-9);
+  const Verdict v = verify(cert);
+  EXPECT_EQ(failed(v), std::set<std::string>{"lmi-data"}) << report(v);
+  EXPECT_NE(find(v, "lmi-data")->detail.find("smaller"), std::string::npos);
+}
+
+TEST(VerifyLmiData, ForgedRateBoxRejected) {
+  json cert = in_box().certificate;
+  cert["lmi_data"]["rates"][2] = 0.3;
+  EXPECT_TRUE(failed(verify(cert)).count("lmi-data"));
+  cert = in_box().certificate;
+  cert["lmi_data"]["rates"] = nullptr;
+  EXPECT_TRUE(failed(verify(cert)).count("lmi-data"));
+}
+
+TEST(VerifyLmiData, ReplayThatLeavesTheBoxRejected) {
+  const Built b = build_certificate(lipschitz_problem(0.2));
+  ASSERT_EQ(b.result.status, SolveStatus::Feasible);
+  const json& r = b.certificate["replay"];
+  ASSERT_FALSE(r["constraints_held"].get<bool>());
+  EXPECT_EQ(r["failure"]["kind"], "domain");
+  EXPECT_EQ(r["failure"]["channel"], "r");
+  const Verdict v = verify(b.certificate);
+  EXPECT_EQ(failed(v), std::set<std::string>{"replay"}) << report(v);
+  EXPECT_NE(find(v, "replay")->detail.find("leaves the certified domain"), std::string::npos);
+}
+
+TEST(VerifyReplay, LooseRecordedIntegrationSettingsRejected) {
+  json cert = with_scenario().certificate;
+  cert["replay"]["integration"]["rtol"] = 1e-3;
+  const Verdict v = verify(cert);
+  EXPECT_EQ(failed(v), std::set<std::string>{"replay"}) << report(v);
+  EXPECT_NE(find(v, "replay")->detail.find("looser"), std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------------
