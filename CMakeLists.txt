@@ -10,11 +10,17 @@ endif()
 
 option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(HELISYNTH_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(HELISYNTH_WERROR "Treat compiler warnings as errors (CI)" OFF)
+
+include(GNUInstallDirs)
+include(${PROJECT_SOURCE_DIR}/cmake/warnings.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.9 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
+# libcrypto: the certificate digest (SHA-256) comes from OpenSSL, not a hand-written copy.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 # Ipopt headers are not -Wextra clean; treat them as system headers.
@@ -23,34 +29,40 @@ find_package(Threads REQUIRED)
 
 # The JSON Schemas are compiled into the binary so that the tool validates
 # against exactly the files in schemas/ (no install-path lookup at run time).
-set(HELISYNTH_SCHEMA_HEADER ${CMAKE_BINARY_DIR}/generated/helisynth/schemas_embedded.hpp)
+set(HELISYNTH_SCHEMA_HEADER ${PROJECT_BINARY_DIR}/generated/helisynth/schemas_embedded.hpp)
 add_custom_command(
   OUTPUT ${HELISYNTH_SCHEMA_HEADER}
   COMMAND ${CMAKE_COMMAND}
           -DOUT=${HELISYNTH_SCHEMA_HEADER}
-          -DPROBLEM=${CMAKE_SOURCE_DIR}/schemas/problem.schema.json
-          -DCERTIFICATE=${CMAKE_SOURCE_DIR}/schemas/certificate.schema.json
-          -P ${CMAKE_SOURCE_DIR}/cmake/embed_schemas.cmake
-  DEPENDS ${CMAKE_SOURCE_DIR}/schemas/problem.schema.json
-          ${CMAKE_SOURCE_DIR}/schemas/certificate.schema.json
-          ${CMAKE_SOURCE_DIR}/cmake/embed_schemas.cmake
+          -DPROBLEM=${PROJECT_SOURCE_DIR}/schemas/problem.schema.json
+          -DCERTIFICATE=${PROJECT_SOURCE_DIR}/schemas/certificate.schema.json
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_schemas.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/schemas/problem.schema.json
+          ${PROJECT_SOURCE_DIR}/schemas/certificate.schema.json
+          ${PROJECT_SOURCE_DIR}/cmake/embed_schemas.cmake
   COMMENT "Embedding JSON schemas")
 
-file(GLOB HELISYNTH_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+file(GLOB HELISYNTH_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
 target_include_directories(helisynth_core
-  PUBLIC ${CMAKE_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_BINARY_DIR}/generated)
+  PUBLIC ${PROJECT_SOURCE_DIR}/include
+  PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(helisynth_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::IPOPT NLopt::nlopt Threads::Threads)
+  PRIVATE PkgConfig::IPOPT NLopt::nlopt OpenSSL::Crypto Threads::Threads)
 target_compile_definitions(helisynth_core PUBLIC HELISYNTH_VERSION="${PROJECT_VERSION}")
-target_compile_options(helisynth_core PRIVATE -Wall -Wextra)
+helisynth_warnings(helisynth_core)
+# What the executable, the tests and the benchmarks link to.
+add_library(helisynth::core ALIAS helisynth_core)
 
-file(GLOB HELISYNTH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
+file(GLOB HELISYNTH_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(helisynth ${HELISYNTH_CLI_SOURCES})
-target_link_libraries(helisynth PRIVATE helisynth_core CLI11::CLI11 Threads::Threads)
-target_compile_options(helisynth PRIVATE -Wall -Wextra)
+target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
+helisynth_warnings(helisynth)
+
+install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/problems)
 
 if(BUILD_TESTING)
   enable_testing()

@@ -569,10 +569,6 @@ void run_dopri5(const ClosedLoop& loop, const Scenario& sc, const SimulationSett
   }
 }
 
-nlohmann::json vec_json(const Vec4& v) {
-  return nlohmann::json::array({v(0), v(1), v(2), v(3)});
-}
-
 void require_matrix(const Eigen::MatrixXd& M, const std::string& path) {
   if (M.rows() != 4 || M.cols() != 4) {
     throw InputError(path, "must be 4x4, got " + std::to_string(M.rows()) + "x" +
@@ -624,25 +620,6 @@ Eigen::Matrix<double, 8, 1> plant_rhs(const Airframe& airframe,
                                       const Eigen::Matrix<double, 8, 1>& x, double Tm,
                                       const Eigen::Vector3d& tau) {
   return plant_rhs_impl(airframe, x, Trig(x.head<4>()), Tm, tau);
-}
-
-nlohmann::json to_json(const SimulationSummary& s) {
-  nlohmann::json failure = nullptr;
-  if (s.failure) {
-    failure = {{"time", s.failure->time},
-               {"channel", s.failure->channel},
-               {"reason", s.failure->reason}};
-  }
-  return {{"constraints_held", s.constraints_held},
-          {"max_e1_ratio", vec_json(s.max_e1_ratio)},
-          {"max_e2_ratio", vec_json(s.max_e2_ratio)},
-          {"max_abs_u", vec_json(s.max_abs_u)},
-          {"final_abs_e1", vec_json(s.final_abs_e1)},
-          {"final_abs_x2til", vec_json(s.final_abs_x2til)},
-          {"max_lipschitz_ratio", s.max_lipschitz_ratio},
-          {"t_end", s.t_end},
-          {"steps", s.steps},
-          {"failure", failure}};
 }
 
 ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::MatrixXd& L1,

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "json_schema.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/sha256.hpp"
@@ -522,15 +523,13 @@ std::string string_member(const json& object, const char* key, const std::string
   return value->get<std::string>();
 }
 
-// An enum-valued string: the index of `value` in `options`.
-std::size_t choice(const json& value, const std::vector<const char*>& options,
-                   const std::string& path) {
-  std::string listed;
-  for (std::size_t i = 0; i < options.size(); ++i) {
-    if (value.is_string() && value.get_ref<const std::string&>() == options[i]) return i;
-    listed += (i > 0 ? ", \"" : "\"") + std::string(options[i]) + "\"";
+// An enum-valued string, looked up in the enum's name table (helisynth/json.hpp).
+template <typename E>
+E choice(const json& value, const std::string& path) {
+  if (value.is_string()) {
+    if (const std::optional<E> e = enum_from_name<E>(value.get_ref<const std::string&>())) return *e;
   }
-  throw InputError(path, "expected one of " + listed + "; got " + describe(value));
+  throw InputError(path, "expected one of " + enum_name_list<E>() + "; got " + describe(value));
 }
 
 Airframe read_airframe(const json& value, const std::string& path) {
@@ -605,10 +604,7 @@ LmiParams read_lmi(const json& value, const std::string& path) {
   if (const json* eps = member(object, "epsilon"))
     lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"));
   if (const json* objective = member(object, "objective")) {
-    static constexpr Objective kObjectives[] = {Objective::Feasibility, Objective::MaxDecay,
-                                                Objective::AnalyticCenter};
-    lmi.objective = kObjectives[choice(*objective, {"feasibility", "max-decay", "analytic-center"},
-                                       child(path, "objective"))];
+    lmi.objective = choice<Objective>(*objective, child(path, "objective"));
   }
   lmi.radius = optional_number(object, "radius", path, lmi.radius, positive_number);
   lmi.margin = optional_number(object, "margin", path, lmi.margin, nonnegative_number);
@@ -616,9 +612,7 @@ LmiParams read_lmi(const json& value, const std::string& path) {
     lmi.channels = read_channels(*channels, child(path, "channels"));
   }
   if (const json* layout = member(object, "layout")) {
-    lmi.layout = choice(*layout, {"corrected", "as-printed"}, child(path, "layout")) == 0
-                     ? LmiLayout::Corrected
-                     : LmiLayout::AsPrinted;
+    lmi.layout = choice<LmiLayout>(*layout, child(path, "layout"));
   }
   return lmi;
 }
@@ -627,8 +621,7 @@ ControllerParams read_controller(const json& value, const std::string& path) {
   const json& object = object_at(value, path);
   ControllerParams controller;
   if (const json* law = member(object, "law")) {
-    controller.law =
-        choice(*law, {"blf", "quadratic"}, child(path, "law")) == 0 ? Law::Blf : Law::Quadratic;
+    controller.law = choice<Law>(*law, child(path, "law"));
   }
   controller.k1 = positive_number(required_member(object, "k1", path), child(path, "k1"));
   controller.k2 = positive_number(required_member(object, "k2", path), child(path, "k2"));
@@ -690,8 +683,7 @@ Scenario read_scenario(const json& value, const std::string& path) {
       scenario.x2hat0 =
           vector_of<4>(required_member(*init, "x2hat", at), child(at, "x2hat"), finite_number);
     } else {
-      scenario.observer_init =
-          choice(*init, {"zero", "alpha"}, at) == 0 ? ObserverInit::Zero : ObserverInit::Alpha;
+      scenario.observer_init = choice<ObserverInit>(*init, at);
     }
   }
 
@@ -926,26 +918,8 @@ std::string problem_digest(const nlohmann::json& doc) {
   return sha256_hex(canonical_serialisation(doc));
 }
 
-const char* to_string(Objective objective) {
-  switch (objective) {
-    case Objective::Feasibility:
-      return "feasibility";
-    case Objective::MaxDecay:
-      return "max-decay";
-    case Objective::AnalyticCenter:
-      return "analytic-center";
-  }
-  return "unknown";
-}
+const char* to_string(Objective objective) { return enum_name(objective); }
 
-const char* to_string(Law law) {
-  switch (law) {
-    case Law::Blf:
-      return "blf";
-    case Law::Quadratic:
-      return "quadratic";
-  }
-  return "unknown";
-}
+const char* to_string(Law law) { return enum_name(law); }
 
 }  // namespace helisynth

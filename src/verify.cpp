@@ -16,14 +16,10 @@
 #include <string>
 #include <vector>
 
-#include <valijson/validation_results.hpp>
-
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
-#include "json_schema.hpp"
 #include "helisynth/lmi.hpp"
-#include "helisynth/schemas_embedded.hpp"
 #include "format.hpp"
 
 namespace helisynth {
@@ -71,49 +67,6 @@ class Checks {
  private:
   std::vector<Check> checks_;
 };
-
-// ---------------------------------------------------------------------------------------------
-// Structure: the embedded schemas/certificate.schema.json (keys, types, shapes). A violation
-// makes the certificate unreadable, not rejected.
-
-void require_certificate_schema(const json& certificate) {
-  valijson::ValidationResults results;
-  if (detail::validate_against_schema(schemas::kCertificate, certificate, results)) return;
-
-  // The first of the deepest errors: the levels above it only say that a member failed.
-  const valijson::ValidationResults::Error* deepest = nullptr;
-  for (const valijson::ValidationResults::Error& error : results) {
-    if (deepest == nullptr || error.context.size() > deepest->context.size()) deepest = &error;
-  }
-  json::json_pointer pointer;
-  std::string reason = "does not match the certificate schema";
-  if (deepest != nullptr) {
-    // context[0] is "<root>", then "[key]" or "[index]" per level.
-    for (std::size_t i = 1; i < deepest->context.size(); ++i) {
-      const std::string& token = deepest->context[i];
-      const bool bracketed = token.size() >= 2 && token.front() == '[' && token.back() == ']';
-      pointer.push_back(bracketed ? token.substr(1, token.size() - 2) : token);
-    }
-    reason = deepest->description;
-  }
-  // valijson's texts are sentences ("Value type not permitted by 'type' constraint."); ours are
-  // clauses after "path: ", with the offending value where it helps.
-  while (!reason.empty() && (reason.back() == '.' || reason.back() == ' ')) reason.pop_back();
-  if (!reason.empty() && reason.front() >= 'A' && reason.front() <= 'Z') {
-    reason.front() = static_cast<char>(reason.front() - 'A' + 'a');
-  }
-  if (certificate.contains(pointer)) {
-    const json& value = certificate.at(pointer);
-    if (value.is_primitive()) {
-      std::string shown = value.dump();
-      if (shown.size() > 40) shown = shown.substr(0, 36) + " ...";
-      reason += ", got " + std::string(value.type_name()) + " " + shown;
-    } else if (reason.find("type") != std::string::npos) {
-      reason += ", got " + std::string(value.type_name());
-    }
-  }
-  throw InputError(pointer.to_string(), reason + " (schemas/certificate.schema.json)");
-}
 
 // ---------------------------------------------------------------------------------------------
 // Individual checks.
@@ -464,7 +417,7 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
   if (!cert.replay) {
     why = "the certificate records no replay summary";
   } else {
-    rec = read_recorded(*cert.replay, why);
+    rec = read_recorded(to_json(*cert.replay), why);
   }
   if (rec) {
     if (rec->constraints_held != s.constraints_held) {
@@ -492,7 +445,6 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
 }  // namespace
 
 Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOptions& options) {
-  require_certificate_schema(certificate);
   const Certificate cert = certificate_from_json(certificate);
 
   Verdict v;

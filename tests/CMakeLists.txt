@@ -4,12 +4,13 @@ file(GLOB HELISYNTH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/t
 foreach(src ${HELISYNTH_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE helisynth_core GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE helisynth::core GTest::gtest GTest::gtest_main)
+  helisynth_warnings(${name})
   # White-box tests (the barrier derivatives) include internal headers from src/.
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_definitions(${name} PRIVATE
-    HELISYNTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    HELISYNTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     HELISYNTH_BINARY="$<TARGET_FILE:helisynth>")
   add_dependencies(${name} helisynth)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endforeach()

@@ -34,7 +34,7 @@ TEST(Bundled, DefaultProblemIsFeasibleCertifiedAndHoldsItsConstraints) {
   EXPECT_NEAR(r.t, reference_tstar("default_problem_n4_corrected"), 1e-6);
   const Certificate c = make_certificate(p, lmi, p.lmi.objective, r);
   ASSERT_TRUE(c.replay.has_value());
-  EXPECT_TRUE(c.replay->at("constraints_held").get<bool>());
+  EXPECT_TRUE(c.replay->constraints_held);
   const Verdict v = verify_certificate(to_json(c), VerifyOptions{});
   EXPECT_TRUE(v.valid);
 }

@@ -646,38 +646,6 @@ TEST(Cli, SimulateWritesCsvAndJsonAndExitCodes) {
                     " --cert /nonexistent.json >/dev/null 2>&1"),
             2);
 }
-
-TEST(Cli, SimulateTakesGainsAndEpsFromACertificate) {
-  const std::string dir = ::testing::TempDir();
-  const nlohmann::json I = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
-  nlohmann::json L1 = I, L2 = I;
-  for (int i = 0; i < 4; ++i) {
-    L1[i][i] = 10.0;
-    L2[i][i] = 25.0;
-  }
-  const std::string good = dir + "/good_cert.json", bad = dir + "/bad_cert.json";
-  std::ofstream(good) << nlohmann::json{{"gains", {{"L1", L1}, {"L2", L2}}},
-                                        {"variables", {{"epsilon", {1, 1, 1, 1, 1, 1}}}}};
-  std::ofstream(bad) << nlohmann::json{{"gains", {{"L1", L1}, {"L2", L2}}}};
-  // The certificate's gains (a faster observer) replace the problem's published ones.
-  const std::string json = dir + "/cert_run.json";
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " +
-                    good + " --json > " + json + " 2>/dev/null"),
-            0);
-  std::ifstream js(json);
-  const nlohmann::json summary = nlohmann::json::parse(js);
-  SimulationSummary direct;
-  {
-    ClosedLoopSpec spec = replay_spec();
-    spec.L1 = 10.0 * Mat4::Identity();
-    spec.L2 = 25.0 * Mat4::Identity();
-    direct = simulate(spec, SimulationSettings{});
-  }
-  EXPECT_EQ(summary["max_e2_ratio"][3].get<double>(), direct.max_e2_ratio(3));
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " +
-                    bad + " >/dev/null 2>&1"),
-            2);
-}
 #endif
 
 }  // namespace

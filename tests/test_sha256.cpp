@@ -1,4 +1,5 @@
-// SHA-256 against the FIPS 180-4 / NIST example vectors, and across the padding boundaries.
+// SHA-256 (libcrypto behind sha256_hex) against the FIPS 180-4 / NIST example vectors, and across
+// the padding boundaries.
 #include <gtest/gtest.h>
 
 #include <string>

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "helisynth/closed_loop.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/solve.hpp"
 
@@ -29,7 +30,7 @@ struct Certificate {
   std::vector<double> lambda_max;
   SolveInfo solver;
   std::vector<DualBlock> dual;             // infeasible only
-  std::optional<nlohmann::json> replay;    // simulate summary when the problem has a scenario
+  std::optional<SimulationSummary> replay;  // closed-loop summary when the problem has a scenario
 };
 
 /// The certificate of a solve: embedded problem and digest, variables, gains (feasible only),
@@ -41,10 +42,14 @@ Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective o
 
 nlohmann::json to_json(const Certificate& c);
 
-/// Rows of a matrix as nested JSON arrays.
-nlohmann::json matrix_to_json(const Eigen::MatrixXd& M);
-/// Structural parse; throws InputError with the JSON path. Trusts nothing beyond the types.
+/// The one reader of certificate files: validates `j` against schemas/certificate.schema.json,
+/// then converts; InputError with the JSON pointer of the first offending value. Checks shapes
+/// (n x n variables and gains, square Z_k), not values: that is verify's job.
+/// certificate_from_json(to_json(c)) equals c in every field.
 Certificate certificate_from_json(const nlohmann::json& j);
+
+/// read_json_file + certificate_from_json.
+Certificate load_certificate_file(const std::string& path);
 
 /// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
 /// Throws InputError("", reason) on failure; never leaves a partial file at `path`.

@@ -69,6 +69,8 @@ struct SimulationSummary {
 };
 
 nlohmann::json to_json(const SimulationSummary& s);
+/// Reads what to_json writes (src/summary_json.cpp); InputError with the pointer inside `j`.
+SimulationSummary summary_from_json(const nlohmann::json& j);
 
 /// Resolves the closed loop of `problem` (needs `controller` and `scenario`, 4 channels;
 /// InputError otherwise) with the given 4x4 gains and the controller's eps1, eps2.

@@ -1,5 +1,6 @@
 #pragma once
-// FIPS 180-4 SHA-256 (for the certificate's problem digest).
+// SHA-256 (FIPS 180-4) of a byte string, for the certificate's problem digest; computed by
+// OpenSSL's libcrypto.
 #include <string>
 #include <string_view>
 

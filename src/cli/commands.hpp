@@ -10,7 +10,7 @@ namespace helisynth::cli {
 // Exit codes shared by every subcommand.
 enum ExitCode : int {
   kExitOk = 0,          // feasible / valid / constraints held
-  kExitNegative = 1,    // infeasible / rejected / a constraint failed
+  kExitNo = 1,          // the answer is no: infeasible / rejected / a constraint failed
   kExitBadInput = 2,    // bad input or usage
   kExitNumerical = 3,   // inaccurate or numerical failure
 };

@@ -19,9 +19,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
+#include "helisynth/solve.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -29,8 +32,8 @@ namespace {
 struct SimulateOptions {
   std::string problem;
   std::string cert;
-  std::string law;  // empty: the problem's controller.law
-  std::string integrator = "rk4";
+  std::optional<Law> law;  // unset: the problem's controller.law
+  Integrator integrator = Integrator::Rk4;
   double rtol = SimulationSettings{}.rtol;
   double atol = SimulationSettings{}.atol;
   std::string csv;
@@ -44,67 +47,25 @@ struct ResolvedGains {
   std::string source;
 };
 
-Eigen::MatrixXd matrix_from_json(const nlohmann::json& j, const std::string& path) {
-  if (!j.is_array() || j.empty()) throw InputError(path, "must be a non-empty array of rows");
-  const auto rows = static_cast<Eigen::Index>(j.size());
-  if (!j[0].is_array()) throw InputError(path + "/0", "must be an array of numbers");
-  const auto cols = static_cast<Eigen::Index>(j[0].size());
-  Eigen::MatrixXd M(rows, cols);
-  for (Eigen::Index i = 0; i < rows; ++i) {
-    const nlohmann::json& row = j[static_cast<std::size_t>(i)];
-    const std::string row_path = path + "/" + std::to_string(i);
-    if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != cols) {
-      throw InputError(row_path, "must be an array of " + std::to_string(cols) + " numbers");
-    }
-    for (Eigen::Index k = 0; k < cols; ++k) {
-      const nlohmann::json& v = row[static_cast<std::size_t>(k)];
-      if (!v.is_number()) throw InputError(row_path + "/" + std::to_string(k), "must be a number");
-      M(i, k) = v.get<double>();
-    }
-  }
-  return M;
-}
-
-const nlohmann::json& member(const nlohmann::json& j, const char* key, const std::string& path) {
-  if (!j.is_object()) throw InputError(path, "must be an object");
-  const auto it = j.find(key);
-  if (it == j.end()) {
-    throw InputError(path + "/" + key, "missing in the certificate");
-  }
-  return *it;
-}
-
-// Only the part of the certificate the replay needs: "gains" and "variables.epsilon"
-// (the solved eps when the LMI solved for them). The verifier checks the rest.
+// The certificate is read in full (schema and shapes); the verifier judges its numbers.
 ResolvedGains gains_from_certificate(const std::string& file, const Problem& problem) {
-  const nlohmann::json cert = read_json_file(file);
+  const Certificate cert = load_certificate_file(file);
   // A certificate of another problem is still replayable (that is how gains are compared
   // across scenarios), but not silently.
-  const auto digest = cert.find("problem_sha256");
-  if (digest != cert.end() && digest->is_string() &&
-      *digest != problem_digest(problem.document)) {
+  if (cert.problem_sha256 != problem_digest(problem.document)) {
     std::cerr << "simulate: warning: " << file
               << " was issued for a different problem (problem_sha256 differs)\n";
   }
-  const nlohmann::json& gains = member(cert, "gains", "");
-  if (gains.is_null()) {
-    throw InputError("/gains", "the certificate carries no gains (an infeasible result); "
-                               "there is nothing to replay");
+  if (cert.status != SolveStatus::Feasible) {
+    throw InputError("/gains", std::string("the certificate carries no gains (status ") + to_string(cert.status) +
+                                   "); there is nothing to replay");
   }
   ResolvedGains g;
-  g.L1 = matrix_from_json(member(gains, "L1", "/gains"), "/gains/L1");
-  g.L2 = matrix_from_json(member(gains, "L2", "/gains"), "/gains/L2");
-  const nlohmann::json& eps = member(member(cert, "variables", ""), "epsilon", "/variables");
-  if (!eps.is_array() || eps.size() != 6) {
-    throw InputError("/variables/epsilon", "must be an array of 6 numbers");
-  }
-  for (std::size_t i = 0; i < 2; ++i) {
-    if (!eps[i].is_number()) {
-      throw InputError("/variables/epsilon/" + std::to_string(i), "must be a number");
-    }
-  }
-  g.eps1 = eps[0].get<double>();
-  g.eps2 = eps[1].get<double>();
+  g.L1 = cert.gains.L1;
+  g.L2 = cert.gains.L2;
+  // The solved eps1, eps2 when the LMI solved for them.
+  g.eps1 = cert.decision.epsilon[0];
+  g.eps2 = cert.decision.epsilon[1];
   g.source = "certificate " + file;
   return g;
 }
@@ -209,8 +170,8 @@ std::string vec_text(const Eigen::Vector4d& v) {
 
 void print_human(std::ostream& os, const SimulationSummary& s, const SimulationSettings& set,
                  const ResolvedGains& g) {
-  os << "simulate: law " << to_string(set.law) << ", integrator "
-     << (set.integrator == Integrator::Rk4 ? "rk4" : "dopri5") << ", gains from " << g.source
+  os << "simulate: law " << enum_name(set.law) << ", integrator " << enum_name(set.integrator)
+     << ", gains from " << g.source
      << ", eps1 = " << g.eps1 << ", eps2 = " << g.eps2 << "\n";
   os << "  t_end " << s.t_end << " s after " << s.steps << " steps\n";
   os << "  max |e1|/kb1 (h, phi, theta, psi) " << vec_text(s.max_e1_ratio) << "\n";
@@ -234,10 +195,8 @@ int run_simulate(const SimulateOptions& opt) {
   const ClosedLoopSpec spec = make_closed_loop_spec(problem, g.L1, g.L2, g.eps1, g.eps2);
 
   SimulationSettings set;
-  set.law = spec.controller.law;
-  if (opt.law == "quadratic") set.law = Law::Quadratic;
-  if (opt.law == "blf") set.law = Law::Blf;
-  set.integrator = opt.integrator == "dopri5" ? Integrator::Dopri5 : Integrator::Rk4;
+  set.law = opt.law.value_or(spec.controller.law);
+  set.integrator = opt.integrator;
   set.rtol = opt.rtol;
   set.atol = opt.atol;
 
@@ -250,7 +209,7 @@ int run_simulate(const SimulateOptions& opt) {
 
   print_human(std::cerr, summary, set, g);
   if (opt.json) std::cout << to_json(summary).dump(2) << std::endl;
-  return summary.constraints_held ? kExitOk : kExitNegative;
+  return summary.constraints_held ? kExitOk : kExitNo;
 }
 
 }  // namespace
@@ -263,12 +222,14 @@ void setup_simulate(CLI::App& app, Runner& run) {
   sub->add_option("--cert", opt->cert,
                   "certificate whose gains L1, L2 and eps1, eps2 to use (default: the "
                   "problem's gains and fixed eps)");
-  sub->add_option("--law", opt->law, "controller law (default: the problem's controller.law)")
-      ->check(CLI::IsMember({"blf", "quadratic"}));
+  sub->add_option_function<Law>(
+         "--law", [opt](const Law& law) { opt->law = law; },
+         "controller law: blf or quadratic (default: the problem's controller.law)")
+      ->transform(CLI::CheckedTransformer(enum_name_map<Law>()));
   sub->add_option("--integrator", opt->integrator,
                   "rk4: fixed step scenario.step; dopri5: adaptive Dormand-Prince 5(4)")
-      ->check(CLI::IsMember({"rk4", "dopri5"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(enum_name_map<Integrator>()))
+      ->default_str(enum_name(opt->integrator));
   sub->add_option("--rtol", opt->rtol, "dopri5 relative tolerance")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

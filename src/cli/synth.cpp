@@ -2,12 +2,14 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 
@@ -17,19 +19,12 @@ namespace {
 struct SynthOptions {
   std::string problem;
   std::string output;
-  std::string objective;  // empty: the problem's
+  std::optional<Objective> objective;  // unset: the problem's lmi.objective
   bool json = false;
   bool quiet = false;
   bool no_replay = false;
   SolverSettings solver;
 };
-
-Objective parse_objective(const std::string& s) {
-  if (s == "feasibility") return Objective::Feasibility;
-  if (s == "max-decay") return Objective::MaxDecay;
-  if (s == "analytic-center") return Objective::AnalyticCenter;
-  throw InputError("", "--objective must be feasibility, max-decay or analytic-center");
-}
 
 std::string default_output(const std::string& problem) {
   std::string base = problem.substr(problem.find_last_of('/') + 1);
@@ -37,9 +32,26 @@ std::string default_output(const std::string& problem) {
   return base + ".cert.json";
 }
 
+// The --json line (README: synth): what a script needs without parsing the certificate.
+nlohmann::json synth_summary(const Certificate& cert, const std::string& certificate_path) {
+  const bool feasible = cert.status == SolveStatus::Feasible;
+  nlohmann::json lambda_max = nlohmann::json::object();
+  for (std::size_t k = 0; k < cert.block_names.size(); ++k) lambda_max[cert.block_names[k]] = cert.lambda_max[k];
+  return {{"status", cert.status},
+          {"t", cert.t},
+          {"L1", feasible ? nlohmann::json(cert.gains.L1) : nlohmann::json(nullptr)},
+          {"L2", feasible ? nlohmann::json(cert.gains.L2) : nlohmann::json(nullptr)},
+          {"gamma", cert.decision.gamma},
+          {"epsilon", cert.decision.epsilon},
+          {"lambda_max", lambda_max},
+          {"iterations", cert.solver.newton_iterations},
+          {"seconds", cert.solver.seconds},
+          {"certificate", certificate_path}};
+}
+
 int run_synth(const SynthOptions& o) {
   const Problem problem = load_problem_file(o.problem);
-  const Objective objective = o.objective.empty() ? problem.lmi.objective : parse_objective(o.objective);
+  const Objective objective = o.objective.value_or(problem.lmi.objective);
   const Lmi lmi = build_lmi(problem.lmi);
   const SolveResult res = solve_lmi(lmi, objective, o.solver);
 
@@ -66,38 +78,21 @@ int run_synth(const SynthOptions& o) {
     if (res.status == SolveStatus::Infeasible)
       log << "  no strictly feasible point: t* > 0; the certificate carries the dual matrices Z_k\n";
     if (cert.replay) {
-      const nlohmann::json& r = *cert.replay;
+      const SimulationSummary& r = *cert.replay;
       log << "  replay (" << to_string(problem.controller->law) << "): "
-          << (r.at("constraints_held").get<bool>() ? "every constraint held" : "a constraint failed");
-      if (!r.at("failure").is_null())
-        log << " at t = " << r["failure"]["time"].get<double>() << " (" << r["failure"]["channel"].get<std::string>()
-            << "): " << r["failure"]["reason"].get<std::string>();
+          << (r.constraints_held ? "every constraint held" : "a constraint failed");
+      if (r.failure) log << " at t = " << r.failure->time << " (" << r.failure->channel << "): " << r.failure->reason;
       log << "\n";
     }
     log << "  certificate: " << out << "\n";
     std::cerr << log.str();
   }
-  if (o.json) {
-    nlohmann::json s;
-    s["status"] = to_string(res.status);
-    s["t"] = res.t;
-    s["L1"] = res.status == SolveStatus::Feasible ? matrix_to_json(cert.gains.L1) : nlohmann::json(nullptr);
-    s["L2"] = res.status == SolveStatus::Feasible ? matrix_to_json(cert.gains.L2) : nlohmann::json(nullptr);
-    s["gamma"] = res.gamma;
-    s["epsilon"] = std::vector<double>(cert.decision.epsilon.begin(), cert.decision.epsilon.end());
-    nlohmann::json lm;
-    for (std::size_t k = 0; k < lmi.blocks.size(); ++k) lm[lmi.blocks[k].name] = res.lambda_max[k];
-    s["lambda_max"] = lm;
-    s["iterations"] = res.info.newton_iterations;
-    s["seconds"] = res.info.seconds;
-    s["certificate"] = out;
-    std::cout << s.dump() << "\n";
-  }
+  if (o.json) std::cout << synth_summary(cert, out).dump() << "\n";
   switch (res.status) {
     case SolveStatus::Feasible:
       return kExitOk;
     case SolveStatus::Infeasible:
-      return kExitNegative;
+      return kExitNo;
     case SolveStatus::Inaccurate:
       return kExitNumerical;
   }
@@ -116,9 +111,10 @@ void setup_synth(CLI::App& app, Runner& run) {
       "Exit: 0 feasible, 1 infeasible (certificate holds the dual proof), 2 bad input, 3 inaccurate.");
   sub->add_option("problem", o->problem, "Problem file (schemas/problem.schema.json)")->required();
   sub->add_option("-o,--output", o->output, "Certificate to write (default: <problem stem>.cert.json)");
-  sub->add_option("--objective", o->objective,
-                  "feasibility (t*), max-decay (maximise gamma) or analytic-center; default: the problem's lmi.objective")
-      ->check(CLI::IsMember({"feasibility", "max-decay", "analytic-center"}));
+  sub->add_option_function<Objective>(
+         "--objective", [o](const Objective& objective) { o->objective = objective; },
+         "feasibility (t*), max-decay (maximise gamma) or analytic-center; default: the problem's lmi.objective")
+      ->transform(CLI::CheckedTransformer(enum_name_map<Objective>()));
   sub->add_flag("--json", o->json, "Print a JSON summary on stdout");
   sub->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");

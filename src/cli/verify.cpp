@@ -87,7 +87,7 @@ int run_verify(const VerifyCliOptions& o) {
     }
   }
   if (any_unreadable) return kExitBadInput;
-  return any_rejected ? kExitNegative : kExitOk;
+  return any_rejected ? kExitNo : kExitOk;
 }
 
 }  // namespace
