@@ -25,5 +25,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+# CI sets HELISYNTH_WERROR=ON (.ci/run): warnings fail the build there.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DHELISYNTH_WERROR="${HELISYNTH_WERROR:-OFF}" >/dev/null
 cmake --build build -j "$(nproc)"
