@@ -380,6 +380,9 @@ TEST(Cli, EnumOptionsTakeTheTableNamesOnly) {
   EXPECT_EQ(run_cli("simulate " + problem + " --law quadratic --integrator dopri5 >/dev/null 2>&1"), 1);
   EXPECT_EQ(run_cli("simulate " + problem + " --integrator euler >/dev/null 2>&1"), 2);
   EXPECT_EQ(run_cli("simulate " + problem + " --law lqr >/dev/null 2>&1"), 2);
+  // CLI11's CheckedTransformer alone would also take the enum's integer code.
+  EXPECT_EQ(run_cli("simulate " + problem + " --law 1 >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_cli("simulate " + problem + " --integrator 0 >/dev/null 2>&1"), 2);
   EXPECT_EQ(run_cli("synth " + problem + " --objective fastest -o " + temp("x.json") + " >/dev/null 2>&1"), 2);
 }
 #endif

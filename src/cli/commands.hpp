@@ -2,8 +2,12 @@
 // Subcommand wiring: each subcommand binds its options on `app` and sets `run`, which
 // executes it and returns the process exit code. main() only wires them up.
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "helisynth/json.hpp"
 
 namespace helisynth::cli {
 
@@ -16,6 +20,17 @@ enum ExitCode : int {
 };
 
 using Runner = std::function<int()>;
+
+/// Makes `option` (bound to an enum E) take exactly the names of E's table (helisynth/json.hpp).
+/// CLI11's CheckedTransformer maps a name to the value and would also take the value's integer
+/// code ("--law 1"); the IsMember transform, which CLI11 runs first, rejects those.
+template <typename E>
+CLI::Option* enum_option(CLI::Option* option) {
+  std::vector<std::string> names;
+  for (const auto& entry : EnumNames<E>::table) names.emplace_back(entry.second);
+  return option->transform(CLI::CheckedTransformer(enum_name_map<E>()).description(""))
+      ->transform(CLI::IsMember(names));
+}
 
 void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);

@@ -222,13 +222,11 @@ void setup_simulate(CLI::App& app, Runner& run) {
   sub->add_option("--cert", opt->cert,
                   "certificate whose gains L1, L2 and eps1, eps2 to use (default: the "
                   "problem's gains and fixed eps)");
-  sub->add_option_function<Law>(
-         "--law", [opt](const Law& law) { opt->law = law; },
-         "controller law: blf or quadratic (default: the problem's controller.law)")
-      ->transform(CLI::CheckedTransformer(enum_name_map<Law>()));
-  sub->add_option("--integrator", opt->integrator,
-                  "rk4: fixed step scenario.step; dopri5: adaptive Dormand-Prince 5(4)")
-      ->transform(CLI::CheckedTransformer(enum_name_map<Integrator>()))
+  enum_option<Law>(sub->add_option_function<Law>(
+      "--law", [opt](const Law& law) { opt->law = law; },
+      "controller law (default: the problem's controller.law)"));
+  enum_option<Integrator>(sub->add_option("--integrator", opt->integrator,
+                                          "rk4: fixed step scenario.step; dopri5: adaptive Dormand-Prince 5(4)"))
       ->default_str(enum_name(opt->integrator));
   sub->add_option("--rtol", opt->rtol, "dopri5 relative tolerance")
       ->check(CLI::PositiveNumber)

@@ -111,10 +111,9 @@ void setup_synth(CLI::App& app, Runner& run) {
       "Exit: 0 feasible, 1 infeasible (certificate holds the dual proof), 2 bad input, 3 inaccurate.");
   sub->add_option("problem", o->problem, "Problem file (schemas/problem.schema.json)")->required();
   sub->add_option("-o,--output", o->output, "Certificate to write (default: <problem stem>.cert.json)");
-  sub->add_option_function<Objective>(
-         "--objective", [o](const Objective& objective) { o->objective = objective; },
-         "feasibility (t*), max-decay (maximise gamma) or analytic-center; default: the problem's lmi.objective")
-      ->transform(CLI::CheckedTransformer(enum_name_map<Objective>()));
+  enum_option<Objective>(sub->add_option_function<Objective>(
+      "--objective", [o](const Objective& objective) { o->objective = objective; },
+      "feasibility (t*), max-decay (maximise gamma) or analytic-center; default: the problem's lmi.objective"));
   sub->add_flag("--json", o->json, "Print a JSON summary on stdout");
   sub->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");
