@@ -106,6 +106,17 @@ json to_json(const Certificate& c) {
 }
 
 Certificate certificate_from_json(const json& j) {
+  // What the file is, before how it is shaped: another JSON file or another format version
+  // gets a plain answer rather than the first schema mismatch.
+  if (!j.is_object()) throw InputError("", "a certificate is a JSON object, got " + std::string(j.type_name()));
+  const auto format = j.find("format");
+  if (format == j.end() || *format != "helisynth-certificate")
+    throw InputError("/format", "not a helisynth certificate (expected \"helisynth-certificate\")");
+  const auto version = j.find("format_version");
+  if (version != j.end() && *version != kCertificateFormatVersion)
+    throw InputError("/format_version", "unsupported format version " +
+                                            version->dump(-1, ' ', false, json::error_handler_t::replace) +
+                                            " (this helisynth reads " + std::to_string(kCertificateFormatVersion) + ")");
   detail::require_schema(schemas::kCertificate, j, "schemas/certificate.schema.json");
   // From here on every key the schema requires is present with its type; what remains to
   // check is what a schema cannot say (matching sizes, finite numbers).

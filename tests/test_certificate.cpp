@@ -218,6 +218,11 @@ TEST(CertificateReader, RejectsWhatTheSchemaOrTheShapesForbid) {
   j = good;
   j["status"] = "almost";
   EXPECT_EQ(error_of(j).rfind("/status: ", 0), 0u) << error_of(j);
+  j = good;
+  j["format_version"] = 2;
+  EXPECT_EQ(error_of(j), "/format_version: unsupported format version 2 (this helisynth reads 1)");
+  EXPECT_EQ(error_of(json::array()), "/: a certificate is a JSON object, got array");
+  EXPECT_EQ(error_of(read_json(source_path("problems/default.json"))).rfind("/format: not a helisynth certificate", 0), 0u);
   j = to_json(synthetic_certificate(SolveStatus::Infeasible));
   j["dual"]["blocks"][0]["Z"] = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}};
   EXPECT_EQ(error_of(j), "/dual/blocks/0/Z: must be square");
