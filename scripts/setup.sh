@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcli11-dev nlohmann-json3-dev
-  libvalijson-dev libopenblas0-serial
+  libvalijson-dev libopenblas0-serial libssl-dev
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
 )
@@ -25,5 +25,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+# CI sets HELISYNTH_WERROR=ON (.ci/run): warnings fail the build there.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DHELISYNTH_WERROR="${HELISYNTH_WERROR:-OFF}" >/dev/null
 cmake --build build -j "$(nproc)"

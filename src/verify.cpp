@@ -16,14 +16,10 @@
 #include <string>
 #include <vector>
 
-#include <valijson/validation_results.hpp>
-
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
-#include "json_schema.hpp"
 #include "helisynth/lmi.hpp"
-#include "helisynth/schemas_embedded.hpp"
 #include "format.hpp"
 
 namespace helisynth {
@@ -75,49 +71,6 @@ class Checks {
  private:
   std::vector<Check> checks_;
 };
-
-// ---------------------------------------------------------------------------------------------
-// Structure: the embedded schemas/certificate.schema.json (keys, types, shapes). A violation
-// makes the certificate unreadable, not rejected.
-
-void require_certificate_schema(const json& certificate) {
-  valijson::ValidationResults results;
-  if (detail::validate_against_schema(schemas::kCertificate, certificate, results)) return;
-
-  // The first of the deepest errors: the levels above it only say that a member failed.
-  const valijson::ValidationResults::Error* deepest = nullptr;
-  for (const valijson::ValidationResults::Error& error : results) {
-    if (deepest == nullptr || error.context.size() > deepest->context.size()) deepest = &error;
-  }
-  json::json_pointer pointer;
-  std::string reason = "does not match the certificate schema";
-  if (deepest != nullptr) {
-    // context[0] is "<root>", then "[key]" or "[index]" per level.
-    for (std::size_t i = 1; i < deepest->context.size(); ++i) {
-      const std::string& token = deepest->context[i];
-      const bool bracketed = token.size() >= 2 && token.front() == '[' && token.back() == ']';
-      pointer.push_back(bracketed ? token.substr(1, token.size() - 2) : token);
-    }
-    reason = deepest->description;
-  }
-  // valijson's texts are sentences ("Value type not permitted by 'type' constraint."); ours are
-  // clauses after "path: ", with the offending value where it helps.
-  while (!reason.empty() && (reason.back() == '.' || reason.back() == ' ')) reason.pop_back();
-  if (!reason.empty() && reason.front() >= 'A' && reason.front() <= 'Z') {
-    reason.front() = static_cast<char>(reason.front() - 'A' + 'a');
-  }
-  if (certificate.contains(pointer)) {
-    const json& value = certificate.at(pointer);
-    if (value.is_primitive()) {
-      std::string shown = value.dump();
-      if (shown.size() > 40) shown = shown.substr(0, 36) + " ...";
-      reason += ", got " + std::string(value.type_name()) + " " + shown;
-    } else if (reason.find("type") != std::string::npos) {
-      reason += ", got " + std::string(value.type_name());
-    }
-  }
-  throw InputError(pointer.to_string(), reason + " (schemas/certificate.schema.json)");
-}
 
 // ---------------------------------------------------------------------------------------------
 // Individual checks.
@@ -436,21 +389,12 @@ std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std
     why = "the certificate records no replay summary";
     return std::nullopt;
   }
-  const auto in = cert.replay->find("integration");
-  if (in == cert.replay->end() || !in->is_object()) {
-    why = "the recorded replay has no integration settings";
-    return std::nullopt;
-  }
+  const IntegrationInfo& in = cert.replay->integration;
   SimulationSettings set;
-  const std::string method = in->value("method", "");
-  if (method != "dopri5" && method != "rk4") {
-    why = "recorded integration method '" + method + "' is not dopri5 or rk4";
-    return std::nullopt;
-  }
-  set.integrator = method == "rk4" ? Integrator::Rk4 : Integrator::Dopri5;
-  set.rtol = in->value("rtol", 0.0);
-  set.atol = in->value("atol", 0.0);
-  set.step = in->value("step", 0.0);
+  set.integrator = in.method;
+  set.rtol = in.rtol;
+  set.atol = in.atol;
+  set.step = in.step;
   if (!(set.rtol > 0 && set.rtol <= kLoosestReplayRtol && set.atol > 0 &&
         set.atol <= kLoosestReplayAtol && std::isfinite(set.step) && set.step >= 0)) {
     why = "recorded integration settings (rtol " + sci(set.rtol) + ", atol " + sci(set.atol) +
@@ -525,7 +469,7 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
   }
   std::string why = unusable;
   std::optional<RecordedReplay> rec;
-  if (why.empty()) rec = read_recorded(*cert.replay, why);
+  if (why.empty()) rec = read_recorded(to_json(*cert.replay), why);
   if (rec) {
     if (rec->constraints_held != s.constraints_held) {
       why = std::string("recorded constraints_held = ") +
@@ -552,7 +496,6 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
 }  // namespace
 
 Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOptions& options) {
-  require_certificate_schema(certificate);
   const Certificate cert = certificate_from_json(certificate);
 
   Verdict v;

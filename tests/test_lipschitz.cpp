@@ -51,7 +51,7 @@ TEST(Lipschitz, JacobianIsTheDerivativeOfF2) {
 
 TEST(Lipschitz, VertexBoundCoversADenseSamplingOfTheBox) {
   const Airframe a = paper_airframe();
-  for (const Eigen::Vector3d rates : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(0.3, 0.8, 0.5),
+  for (const Eigen::Vector3d& rates : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(0.3, 0.8, 0.5),
                                       Eigen::Vector3d(2.0, 0.1, 0.7)}) {
     const LipschitzBound b = lipschitz_M2(a, rates);
     double sampled = 0.0;

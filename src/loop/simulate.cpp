@@ -4,6 +4,7 @@
 
 #include "../format.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "integrator.hpp"
 
 namespace helisynth {
@@ -12,12 +13,6 @@ namespace {
 using loop::Vec4;
 
 std::string fmt(double v) { return detail::num6(v); }
-
-nlohmann::json vec_json(const Eigen::VectorXd& v) {
-  nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
-  return a;
-}
 
 void require_matrix(const Eigen::MatrixXd& M, const std::string& path) {
   if (M.rows() != 4 || M.cols() != 4) {
@@ -48,21 +43,8 @@ void require_tolerance(double v, const char* name) {
 
 }  // namespace
 
-const char* to_string(FailureKind kind) {
-  switch (kind) {
-    case FailureKind::Assumption: return "assumption";
-    case FailureKind::Constraint: return "constraint";
-    case FailureKind::Domain: return "domain";
-    case FailureKind::Plant: return "plant";
-    case FailureKind::NonFinite: return "non-finite";
-    case FailureKind::Integration: return "integration";
-  }
-  return "constraint";
-}
-
-const char* to_string(Integrator integrator) {
-  return integrator == Integrator::Rk4 ? "rk4" : "dopri5";
-}
+const char* to_string(FailureKind kind) { return enum_name(kind); }
+const char* to_string(Integrator integrator) { return enum_name(integrator); }
 
 ReferenceSample reference_at(const Scenario& scenario, double t) {
   ReferenceSample r;
@@ -75,36 +57,6 @@ ReferenceSample reference_at(const Scenario& scenario, double t) {
     r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
   }
   return r;
-}
-
-nlohmann::json to_json(const SimulationSummary& s) {
-  nlohmann::json failure = nullptr;
-  if (s.failure) {
-    failure = {{"time", s.failure->time},
-               {"channel", s.failure->channel},
-               {"kind", to_string(s.failure->kind)},
-               {"reason", s.failure->reason}};
-  }
-  const IntegrationInfo& in = s.integration;
-  return {{"constraints_held", s.constraints_held},
-          {"max_e1_ratio", vec_json(s.max_e1_ratio)},
-          {"max_e2_ratio", vec_json(s.max_e2_ratio)},
-          {"max_abs_u", vec_json(s.max_abs_u)},
-          {"final_abs_e1", vec_json(s.final_abs_e1)},
-          {"final_abs_x2til", vec_json(s.final_abs_x2til)},
-          {"max_lipschitz_ratio", s.max_lipschitz_ratio},
-          {"max_rate_ratio", vec_json(s.max_rate_ratio)},
-          {"t_end", s.t_end},
-          {"samples", s.samples},
-          {"integration",
-           {{"method", to_string(in.method)},
-            {"rtol", in.rtol},
-            {"atol", in.atol},
-            {"step", in.step},
-            {"steps", in.steps},
-            {"rejected_steps", in.rejected_steps},
-            {"max_error_estimate", in.max_error_estimate}}},
-          {"failure", failure}};
 }
 
 ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::MatrixXd& L1,

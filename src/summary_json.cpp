@@ -1,0 +1,85 @@
+// SimulationSummary <-> JSON: the `simulate --json` output and a certificate's `replay`
+// (schemas/certificate.schema.json). One field list each way.
+#include <string>
+
+#include "helisynth/closed_loop.hpp"
+#include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
+
+namespace helisynth {
+namespace {
+
+using nlohmann::json;
+
+// Reads j[pointer] into `out` when present; a missing required member is an InputError.
+template <typename T>
+void field(const json& j, const std::string& pointer, T& out, bool required = false) {
+  if (required || j.contains(json::json_pointer(pointer))) out = read_at<T>(j, pointer);
+}
+
+}  // namespace
+
+json to_json(const SimulationSummary& s) {
+  json failure = nullptr;
+  if (s.failure) {
+    failure = {{"time", s.failure->time},
+               {"channel", s.failure->channel},
+               {"kind", s.failure->kind},
+               {"reason", s.failure->reason}};
+  }
+  const IntegrationInfo& in = s.integration;
+  return {{"constraints_held", s.constraints_held},
+          {"max_e1_ratio", s.max_e1_ratio},
+          {"max_e2_ratio", s.max_e2_ratio},
+          {"max_abs_u", s.max_abs_u},
+          {"final_abs_e1", s.final_abs_e1},
+          {"final_abs_x2til", s.final_abs_x2til},
+          {"max_lipschitz_ratio", s.max_lipschitz_ratio},
+          {"max_rate_ratio", s.max_rate_ratio},
+          {"t_end", s.t_end},
+          {"samples", s.samples},
+          {"integration",
+           {{"method", in.method},
+            {"rtol", in.rtol},
+            {"atol", in.atol},
+            {"step", in.step},
+            {"steps", in.steps},
+            {"rejected_steps", in.rejected_steps},
+            {"max_error_estimate", in.max_error_estimate}}},
+          {"failure", failure}};
+}
+
+SimulationSummary summary_from_json(const json& j) {
+  if (!j.is_object()) throw InputError("", "expected an object");
+  SimulationSummary s;
+  field(j, "/constraints_held", s.constraints_held, true);
+  field(j, "/max_e1_ratio", s.max_e1_ratio, true);
+  field(j, "/max_e2_ratio", s.max_e2_ratio, true);
+  field(j, "/max_abs_u", s.max_abs_u);
+  field(j, "/final_abs_e1", s.final_abs_e1);
+  field(j, "/final_abs_x2til", s.final_abs_x2til);
+  field(j, "/max_lipschitz_ratio", s.max_lipschitz_ratio);
+  field(j, "/max_rate_ratio", s.max_rate_ratio);
+  field(j, "/t_end", s.t_end);
+  field(j, "/samples", s.samples);
+  IntegrationInfo& in = s.integration;
+  field(j, "/integration/method", in.method, true);
+  field(j, "/integration/rtol", in.rtol, true);
+  field(j, "/integration/atol", in.atol, true);
+  field(j, "/integration/step", in.step, true);
+  field(j, "/integration/steps", in.steps, true);
+  field(j, "/integration/rejected_steps", in.rejected_steps, true);
+  field(j, "/integration/max_error_estimate", in.max_error_estimate, true);
+  const auto failure = j.find("failure");
+  if (failure != j.end() && !failure->is_null()) {
+    Failure f;
+    field(j, "/failure/time", f.time, true);
+    field(j, "/failure/channel", f.channel, true);
+    field(j, "/failure/kind", f.kind, true);
+    field(j, "/failure/reason", f.reason, true);
+    s.failure = f;
+  }
+  return s;
+}
+
+}  // namespace helisynth
