@@ -21,6 +21,8 @@ find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
 # libcrypto: the certificate digest (SHA-256) comes from OpenSSL, not a hand-written copy.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# Boost.Odeint (header-only) integrates the closed loop.
+find_package(Boost 1.71 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 # Ipopt headers are not -Wextra clean; treat them as system headers.
@@ -50,6 +52,7 @@ target_include_directories(helisynth_core
   PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(helisynth_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE Boost::headers
   PRIVATE PkgConfig::IPOPT NLopt::nlopt OpenSSL::Crypto Threads::Threads)
 target_compile_definitions(helisynth_core PUBLIC HELISYNTH_VERSION="${PROJECT_VERSION}")
 helisynth_warnings(helisynth_core)

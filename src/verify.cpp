@@ -435,10 +435,12 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
   }
   std::string unusable;
   const std::optional<SimulationSettings> recorded = recorded_settings(cert, unusable);
+  bool spec_box = false;
   SimulationSummary s;
   try {
     const ClosedLoopSpec spec = make_closed_loop_spec(
         problem, cert.gains.L1, cert.gains.L2, cert.decision.epsilon[0], cert.decision.epsilon[1]);
+    spec_box = spec.rate_box.has_value();
     SimulationSettings settings = recorded.value_or(SimulationSettings{});
     settings.law = problem.controller->law;
     s = simulate(spec, settings);
@@ -453,7 +455,10 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
   const std::string ratios =
       "max |e1|/kb1 = " + vec_text(e1) + ", max |e2|/kb2 = " + vec_text(e2) +
       ", max |F|^2/(M1|x1til|^2 + M2|x2til|^2) = " + num(s.max_lipschitz_ratio) +
-      (s.max_lipschitz_ratio > 1.0 ? " (> 1: the LMI's Lipschitz-type bound did not hold along this run)" : "");
+      (s.max_lipschitz_ratio > 1.0 ? " (> 1: the LMI's Lipschitz-type bound did not hold along this run)" : "") +
+      (spec_box ? ", max |w|/rate box = " + vec_text({s.max_rate_ratio(0), s.max_rate_ratio(1), s.max_rate_ratio(2)}) +
+                      " (x2 and x2hat stayed in the certified domain)"
+                : "");
   std::string bad;
   if (!decided(s)) {
     bad = "the replay gives no verdict: " + s.failure->reason;

@@ -68,3 +68,25 @@ TEST(Bundled, PublishedGainsHoldUnderTheBarrierLawAndNotUnderTheQuadraticOne) {
   EXPECT_FALSE(q.constraints_held);
   EXPECT_GT(q.max_e1_ratio.maxCoeff(), 1.0);
 }
+
+// problems/certified.json, the whole chain: M2 from the airframe over the rate box, LMI (31)
+// feasible with it (cvxopt, scripts/reference_lmi.py solve --M1 0 --M2 0.03251147218453
+// --free 3,4,5,6: t* = -0.8992469935), and a replay that stays inside the box and every bound,
+// where the Lipschitz-type bound therefore holds along the run.
+TEST(Bundled, CertifiedProblemHoldsTheWholeChain) {
+  const Problem p = load_problem_file(path("problems/certified.json"));
+  ASSERT_TRUE(p.lmi.rate_box.has_value());
+  EXPECT_EQ(p.lmi.M1, 0.0);
+  EXPECT_NEAR(p.lmi.M2, 0.03251147218453, 1e-13);
+  const Lmi lmi = build_lmi(p.lmi);
+  const SolveResult r = solve_lmi(lmi, p.lmi.objective);
+  ASSERT_EQ(r.status, SolveStatus::Feasible) << r.info.message;
+  EXPECT_NEAR(r.t, -0.8992469935, 1e-6);
+  const Certificate c = make_certificate(p, lmi, p.lmi.objective, r);
+  ASSERT_TRUE(c.replay.has_value());
+  EXPECT_TRUE(c.replay->constraints_held);
+  EXPECT_LE(c.replay->max_rate_ratio.maxCoeff(), 0.8);
+  EXPECT_LE(c.replay->max_lipschitz_ratio, 1.0);
+  const Verdict v = verify_certificate(to_json(c), VerifyOptions{});
+  EXPECT_TRUE(v.valid);
+}
