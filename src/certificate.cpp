@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "helisynth/closed_loop.hpp"
+#include "helisynth/synthesise.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/schemas_embedded.hpp"
@@ -57,11 +58,7 @@ Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective o
   cert.dual = res.dual;
   cert.lmi_data = {problem.lmi.M1, problem.lmi.M2, problem.lmi.rate_box};
   if (replay && res.status == SolveStatus::Feasible && problem.scenario && problem.controller) {
-    const ClosedLoopSpec spec = make_closed_loop_spec(problem, cert.gains.L1, cert.gains.L2,
-                                                      cert.decision.epsilon[0], cert.decision.epsilon[1]);
-    SimulationSettings settings = replay_settings;
-    settings.law = problem.controller->law;
-    cert.replay = simulate(spec, settings);
+    cert.replay = helisynth::replay(problem, cert, replay_settings);
   }
   return cert;
 }

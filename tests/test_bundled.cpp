@@ -7,6 +7,8 @@
 
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
+#include "helisynth/error.hpp"
+#include "helisynth/synthesise.hpp"
 #include "helisynth/verify.hpp"
 
 using namespace helisynth;
@@ -89,4 +91,25 @@ TEST(Bundled, CertifiedProblemHoldsTheWholeChain) {
   EXPECT_LE(c.replay->max_lipschitz_ratio, 1.0);
   const Verdict v = verify_certificate(to_json(c), VerifyOptions{});
   EXPECT_TRUE(v.valid);
+}
+
+// The library call behind synth: its certificate's replay is what replay() gives again, and an
+// infeasible certificate has nothing to replay.
+TEST(Bundled, SynthesiseAndReplayAreTheLibraryPipeline) {
+  const Problem p = load_problem_file(path("problems/certified.json"));
+  const Synthesis s = synthesise(p);
+  ASSERT_EQ(s.result.status, SolveStatus::Feasible);
+  ASSERT_TRUE(s.certificate.replay.has_value());
+  const SimulationSummary again = replay(p, s.certificate);
+  EXPECT_EQ(again.max_e1_ratio, s.certificate.replay->max_e1_ratio);
+  EXPECT_EQ(again.max_e2_ratio, s.certificate.replay->max_e2_ratio);
+  EXPECT_EQ(again.integration.steps, s.certificate.replay->integration.steps);
+  SynthesisOptions no_replay;
+  no_replay.replay = false;
+  EXPECT_FALSE(synthesise(p, no_replay).certificate.replay.has_value());
+
+  const Problem paper = load_problem_file(path("problems/aerospace2023.json"));
+  const Synthesis infeasible = synthesise(paper);
+  ASSERT_EQ(infeasible.result.status, SolveStatus::Infeasible);
+  EXPECT_THROW(replay(paper, infeasible.certificate), InputError);
 }

@@ -12,6 +12,7 @@
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
+#include "helisynth/synthesise.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -53,11 +54,14 @@ nlohmann::json synth_summary(const Certificate& cert, const std::string& certifi
 
 int run_synth(const SynthOptions& o) {
   const Problem problem = load_problem_file(o.problem);
-  const Objective objective = o.objective.value_or(problem.lmi.objective);
-  const Lmi lmi = build_lmi(problem.lmi);
-  const SolveResult res = solve_lmi(lmi, objective, o.solver);
-
-  const Certificate cert = make_certificate(problem, lmi, objective, res, !o.no_replay);
+  SynthesisOptions options;
+  options.objective = o.objective;
+  options.solver = o.solver;
+  options.replay = !o.no_replay;
+  const Synthesis synthesis = synthesise(problem, options);
+  const Lmi& lmi = synthesis.lmi;
+  const SolveResult& res = synthesis.result;
+  const Certificate& cert = synthesis.certificate;
   const std::string out = o.output.empty() ? default_output(o.problem) : o.output;
   write_file_atomically(out, to_json(cert).dump(2) + "\n");
 
