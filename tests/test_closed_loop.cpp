@@ -419,6 +419,18 @@ TEST(Assumption1, PrintedPaperScenarioFailsAtTimeZeroOnAltitude) {
   EXPECT_DOUBLE_EQ(s.max_e1_ratio(0), 1.0);  // |5 - 6| / 1
 }
 
+TEST(Assumption1, NamedEvenWhenTheAlphaStartIsNotFinite) {
+  // |e1_h(0)| = kb1_h exactly makes Theta1 infinite, so x2hat(0) = alpha(0) is not finite;
+  // the failure is still Assumption 1 on h, not a non-finite state.
+  ClosedLoopSpec spec = paper_spec();
+  spec.scenario.observer_init = ObserverInit::Alpha;
+  const SimulationSummary s = simulate(spec, SimulationSettings{});
+  ASSERT_TRUE(s.failure.has_value());
+  EXPECT_EQ(s.failure->kind, FailureKind::Assumption);
+  EXPECT_EQ(s.failure->channel, "h");
+  EXPECT_NE(s.failure->reason.find("Assumption 1"), std::string::npos) << s.failure->reason;
+}
+
 TEST(Assumption1, QuadraticLawRecordsItAndRunsOn) {
   SimulationSettings set;
   set.law = Law::Quadratic;
