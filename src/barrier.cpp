@@ -11,9 +11,12 @@ BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, do
       mode_(mode),
       mu_(mu),
       margin_(margin),
-      radius2_(radius * radius),
+      radius_(radius),
       nx_(lmi.layout.count),
       nz_(lmi.layout.count + (mode == BarrierMode::Feasibility ? 1 : 0)) {
+  norm_weight_ = Eigen::VectorXd::Ones(nx_);
+  if (!lmi.norm_weight.empty()) norm_weight_ = Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), nx_);
+  block_weight_ = lmi.block_weight.empty() ? std::vector<double>(lmi.blocks.size(), 1.0) : lmi.block_weight;
   c_ = Eigen::VectorXd::Zero(nz_);
   if (mode == BarrierMode::Feasibility) c_[nx_] = 1.0;
   if (mode == BarrierMode::MaxDecay) c_[lmi.layout.gamma] = -1.0;
@@ -40,14 +43,19 @@ BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, do
   }
 }
 
-int BarrierFunction::barrier_degree() const { return lmi_.total_size() + 1; }
+double BarrierFunction::barrier_degree() const {
+  double m = 1.0;  // the radius term
+  for (std::size_t k = 0; k < lmi_.blocks.size(); ++k) m += block_weight_[k] * lmi_.blocks[k].size;
+  return m;
+}
 
 bool BarrierFunction::evaluate(const double* z) {
   z_ = Eigen::Map<const Eigen::VectorXd>(z, nz_);
   have_inverses_ = have_gradient_ = have_hessian_ = false;
   const Eigen::VectorXd x = z_.head(nx_);
   if (!x.allFinite() || !std::isfinite(z_[nz_ - 1])) return false;
-  slack_ = radius2_ - x.squaredNorm();
+  q_ = norm_weight_.cwiseSqrt().cwiseProduct(x / radius_);
+  slack_ = 1.0 - q_.squaredNorm();
   if (!(slack_ > 0.0)) return false;
   double logdet = 0.0;
   for (std::size_t k = 0; k < lmi_.blocks.size(); ++k) {
@@ -65,7 +73,7 @@ bool BarrierFunction::evaluate(const double* z) {
     for (int i = 0; i < b.size; ++i) {
       const double d = Lm(i, i);
       if (!(d > 0.0) || !std::isfinite(d)) return false;
-      logdet += 2.0 * std::log(d);
+      logdet += 2.0 * block_weight_[k] * std::log(d);
     }
   }
   value_ = c_.dot(z_) + mu_ * (-logdet - std::log(slack_));
@@ -103,16 +111,18 @@ const Eigen::VectorXd& BarrierFunction::gradient() {
   for (std::size_t k = 0; k < lmi_.blocks.size(); ++k) {
     const AffineBlock& b = lmi_.blocks[k];
     const Eigen::MatrixXd& W = W_[k];
+    const double muk = mu_ * block_weight_[k];
     for (int i : active_[k]) {
       double tr = 0.0;
       for (const auto& e : b.F[static_cast<std::size_t>(i)]) tr += W(e.col, e.row) * e.value;
-      grad_[i] += mu_ * tr;
+      grad_[i] += muk * tr;
     }
     // d/dt [-log det S] = -tr(S^-1), since dS/dt = I.
-    if (mode_ == BarrierMode::Feasibility && b.relaxed) grad_[nx_] -= mu_ * W.trace();
+    if (mode_ == BarrierMode::Feasibility && b.relaxed) grad_[nx_] -= muk * W.trace();
   }
-  const Eigen::VectorXd x = z_.head(nx_);
-  grad_.head(nx_) += (2.0 * mu_ / slack_) * x;
+  // d/dx_i [-log(1 - |q|^2)] = 2 a_i q_i / s with a_i = sqrt(w_i) / R.
+  const Eigen::VectorXd a = norm_weight_.cwiseSqrt() / radius_;
+  grad_.head(nx_) += (2.0 * mu_ / slack_) * a.cwiseProduct(q_);
   grad_ += c_;
   have_gradient_ = true;
   return grad_;
@@ -125,6 +135,7 @@ const Eigen::MatrixXd& BarrierFunction::hessian() {
   for (std::size_t k = 0; k < lmi_.blocks.size(); ++k) {
     const AffineBlock& b = lmi_.blocks[k];
     const Eigen::MatrixXd& W = W_[k];
+    const double muk = mu_ * block_weight_[k];
     const auto& act = active_[k];
     // tr(W F_i W F_j) = tr((F_i W)(F_j W)) = sum_{p in rows(F_i)} sum_{s in rows(F_j)}
     // (F_i W)(p,s) (F_j W)(s,p); F_i W is nonzero only on the few rows F_i touches.
@@ -144,7 +155,7 @@ const Eigen::MatrixXd& BarrierFunction::hessian() {
         for (std::size_t p = 0; p < Ra.index.size(); ++p)
           for (std::size_t q = 0; q < Rc.index.size(); ++q)
             h += Ra.values(static_cast<Eigen::Index>(p), Rc.index[q]) * Rc.values(static_cast<Eigen::Index>(q), Ra.index[p]);
-        hess_(act[a], act[c]) += mu_ * h;
+        hess_(act[a], act[c]) += muk * h;
       }
     }
     if (mode_ == BarrierMode::Feasibility && b.relaxed) {
@@ -153,15 +164,16 @@ const Eigen::MatrixXd& BarrierFunction::hessian() {
       for (int i : act) {
         double tr = 0.0;
         for (const auto& e : b.F[static_cast<std::size_t>(i)]) tr += W.col(e.col).dot(W.col(e.row)) * e.value;
-        hess_(nx_, i) -= mu_ * tr;
+        hess_(nx_, i) -= muk * tr;
       }
-      hess_(nx_, nx_) += mu_ * W.squaredNorm();
+      hess_(nx_, nx_) += muk * W.squaredNorm();
     }
   }
-  // -log(R^2 - |x|^2): Hessian 2 I / s + 4 x x^T / s^2.
-  const Eigen::VectorXd x = z_.head(nx_);
-  hess_.topLeftCorner(nx_, nx_).diagonal().array() += 2.0 * mu_ / slack_;
-  hess_.topLeftCorner(nx_, nx_).noalias() += (4.0 * mu_ / (slack_ * slack_)) * x * x.transpose();
+  // -log(1 - |q|^2): Hessian 2 diag(a)^2 / s + 4 (a.q)(a.q)^T / s^2.
+  const Eigen::VectorXd a = norm_weight_.cwiseSqrt() / radius_;
+  const Eigen::VectorXd aq = a.cwiseProduct(q_);
+  hess_.topLeftCorner(nx_, nx_).diagonal() += (2.0 * mu_ / slack_) * a.cwiseAbs2();
+  hess_.topLeftCorner(nx_, nx_).noalias() += (4.0 * mu_ / (slack_ * slack_)) * aq * aq.transpose();
   // Only the lower triangle was accumulated; mirror it.
   hess_.triangularView<Eigen::StrictlyUpper>() = hess_.transpose();
   have_hessian_ = true;

@@ -18,11 +18,12 @@ enum class BarrierMode {
   Centre,       // z = x: relaxed blocks -margin I - F_k(x) > 0, no linear objective
 };
 
-/// phi(z) = c^T z + mu * ( -sum_k log det S_k(z) - log(R^2 - |x|^2) ), with S_k = t I - F_k(x)
-/// (Feasibility, relaxed), -margin I - F_k(x) (other modes, relaxed), -F_k(x) (hard bounds).
+/// phi(z) = c^T z + mu * ( -sum_k w_k log det S_k(z) - log(1 - x^T D x / R^2) ), with S_k = t I - F_k(x)
+/// (Feasibility, relaxed), -margin I - F_k(x) (other modes, relaxed), -F_k(x) (hard bounds),
+/// w_k = lmi.block_weight[k] and D = diag(lmi.norm_weight) (ones for an ordinary Lmi).
 /// This is mu times the textbook centring objective c^T z/mu + barrier: the same Newton
 /// steps, but a gradient of order one whose x-part is exactly the dual residual
-/// sum_k <Z_k, F_ki> (+ the radius term) with Z_k = mu S_k^-1.
+/// sum_k <Z_k, F_ki> (+ the radius term) with Z_k = mu w_k S_k^-1.
 class BarrierFunction {
  public:
   BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, double margin, double radius);
@@ -41,8 +42,11 @@ class BarrierFunction {
   const Eigen::MatrixXd& hessian();
   /// S_k^-1 of every block at the last evaluated z.
   std::vector<Eigen::MatrixXd> inverses() const;
-  /// Number of log terms counted with multiplicity: the duality gap is this times mu.
-  int barrier_degree() const;
+  /// Number of log terms counted with multiplicity (and block weight): the duality gap is
+  /// this times mu.
+  double barrier_degree() const;
+  /// Weight of block k in the barrier (1 unless the Lmi is a reduction).
+  double block_weight(std::size_t k) const { return block_weight_[k]; }
 
  private:
   void ensure_inverses();
@@ -51,13 +55,18 @@ class BarrierFunction {
   BarrierMode mode_;
   double mu_;
   double margin_;
-  double radius2_;
+  double radius_;
   int nx_;
   int nz_;
   Eigen::VectorXd c_;
   Eigen::VectorXd z_;
   double value_ = 0.0;
-  double slack_ = 0.0;  // R^2 - |x|^2
+  // The radius term is kept as -log(1 - |q|^2), q_i = sqrt(w_i) x_i / R (a constant 2 log R
+  // dropped): R^2 over- or underflows for R near the ends of the double range, q does not.
+  double slack_ = 0.0;     // 1 - |q|^2
+  Eigen::VectorXd norm_weight_;  // w_i (all ones unless the Lmi is a reduction)
+  std::vector<double> block_weight_;
+  Eigen::VectorXd q_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> chol_;
   std::vector<Eigen::MatrixXd> W_;   // S_k^-1
   std::vector<Eigen::MatrixXd> S_;   // S_k at the last evaluated z
@@ -88,7 +97,8 @@ struct NewtonSettings {
 struct NewtonOutcome {
   Eigen::VectorXd z;
   int iterations = 0;
-  bool converged = false;  // solved (or solved to acceptable level)
+  bool converged = false;        // solved (or solved to acceptable level)
+  bool iteration_limit = false;  // stopped by max_iterations
   std::string message;
 };
 

@@ -129,7 +129,9 @@ NewtonEngine::NewtonEngine(bool verbose) : backend_(std::make_unique<Backend>())
   opt.SetStringValue("hessian_approximation", "exact");
   opt.SetStringValue("nlp_scaling_method", "none");
   opt.SetIntegerValue("min_refinement_steps", 0);
-  backend_->ready = backend_->app->Initialize() == Ipopt::Solve_Succeeded;
+  // Initialize() without an argument reads ./ipopt.opt from the current folder, so a stray
+  // file there would change the solver (and a verdict) behind the user's back. "" skips it.
+  backend_->ready = backend_->app->Initialize(std::string()) == Ipopt::Solve_Succeeded;
 }
 
 NewtonEngine::~NewtonEngine() = default;
@@ -170,6 +172,7 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
       out.message = "Newton step below rounding level";
       break;
     case Ipopt::Maximum_Iterations_Exceeded:
+      out.iteration_limit = true;
       out.message = "Ipopt iteration limit reached";
       break;
     case Ipopt::Diverging_Iterates:

@@ -13,6 +13,7 @@
 
 #include "barrier.hpp"
 #include "format.hpp"
+#include "reduce.hpp"
 
 namespace helisynth {
 
@@ -26,6 +27,20 @@ const char* to_string(SolveStatus s) {
       return "inaccurate";
   }
   return "inaccurate";
+}
+
+const char* to_string(SolveReason r) {
+  switch (r) {
+    case SolveReason::Decided:
+      return "decided";
+    case SolveReason::IterationLimit:
+      return "iteration-limit";
+    case SolveReason::GapTooWide:
+      return "gap-too-wide";
+    case SolveReason::NumericalFailure:
+      return "numerical-failure";
+  }
+  return "numerical-failure";
 }
 
 namespace {
@@ -61,9 +76,13 @@ Eigen::VectorXd initial_point(const Lmi& lmi) {
   d.P2 = d.X = d.Y = Eigen::MatrixXd::Zero(n, n);
   d.gamma = 1.0;
   Eigen::VectorXd x = pack(lmi, d);
-  // Pull the point inside the radius if the problem's radius is tiny.
+  // Pull the point inside the radius if the problem's radius is tiny (in the norm of the
+  // radius constraint, weighted for a reduced system).
   const double R = lmi.params.radius;
-  if (x.norm() >= 0.5 * R) x *= 0.5 * R / x.norm();
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(x.size());
+  if (!lmi.norm_weight.empty()) w = Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), x.size());
+  const double norm = (w.cwiseSqrt().cwiseProduct(x) / R).norm();  // |x|_w / R without forming R^2
+  if (norm >= 0.5) x *= 0.5 / norm;
   return x;
 }
 
@@ -77,6 +96,11 @@ double newton_decrement(BarrierFunction& f, const Eigen::VectorXd& z) {
   return std::sqrt(std::max(0.0, l2));
 }
 
+// Newton iterations a loose centring may take before the path retreats (see follow_path),
+// and how often it may retreat: each retreat takes the square root of the mu step.
+constexpr int kLooseNewtonCap = 30;
+constexpr int kMaxRetreats = 6;
+
 struct PathOutcome {
   Eigen::VectorXd z;
   double mu = 0.0;
@@ -85,6 +109,7 @@ struct PathOutcome {
   int outer = 0;
   int newton = 0;
   bool ok = true;
+  SolveReason failure = SolveReason::Decided;  // when !ok
   std::string message;
   std::vector<std::pair<double, Eigen::VectorXd>> centres;  // (mu, z) of every centring step
 };
@@ -148,6 +173,15 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   double mu = s.mu_init;
   if (mode != BarrierMode::Centre) mu = most_central_mu(lmi, mode, margin, z0, s.mu_init);
   out.z = std::move(z0);
+  // A long step in mu can leave the iterate many Dikin-ellipsoid radii from the new centre
+  // (e.g. when a free eps must travel to its far bound), where Newton crawls about one radius
+  // per iteration. A loose centring is therefore capped, and when it fails the path retreats
+  // to the last centre with a shorter step sigma <- sqrt(sigma).
+  loose.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
+  double sigma = s.mu_factor;
+  Eigen::VectorXd centre;
+  double centre_mu = 0.0;
+  int retreats = 0;
   for (int k = 0; k < s.max_outer; ++k) {
     BarrierFunction f(lmi, mode, mu, margin, lmi.params.radius);
     const double scale_now =
@@ -160,18 +194,29 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     out.outer = k + 1;
     out.mu = mu;
     out.gap = f.barrier_degree() * mu;
-    if (!f.evaluate(r.z.data())) {
+    const bool inside = f.evaluate(r.z.data());
+    // The decrement costs a Hessian and a factorisation: measure it where it decides
+    // something (the last centre, or a centring that Ipopt did not call converged).
+    if (inside && (last || !r.converged)) out.decrement = newton_decrement(f, r.z);
+    const bool stalled = !inside || (!r.converged && out.decrement > 0.5);
+    if (stalled && centre.size() > 0 && retreats < kMaxRetreats && mode != BarrierMode::Centre) {
+      sigma = std::sqrt(sigma);
+      mu = centre_mu * sigma;
+      out.z = centre;
+      ++retreats;
+      continue;
+    }
+    if (!inside) {
       out.ok = false;
+      out.failure = SolveReason::NumericalFailure;
       out.message = "centring left the domain: " + r.message;
       return out;
     }
     out.z = r.z;
     out.centres.emplace_back(mu, out.z);
-    // The decrement costs a Hessian and a factorisation: measure it where it decides
-    // something (the last centre, or a centring that Ipopt did not call converged).
-    if (last || !r.converged) out.decrement = newton_decrement(f, out.z);
     if (!r.converged && out.decrement > 0.5) {
       out.ok = false;
+      out.failure = r.iteration_limit ? SolveReason::IterationLimit : SolveReason::NumericalFailure;
       out.message = "centring did not converge: " + r.message;
       return out;
     }
@@ -180,11 +225,16 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
                                                 : "duality gap " + sci(out.gap) + " reached";
       return out;
     }
-    BarrierFunction next(lmi, mode, mu * s.mu_factor, margin, lmi.params.radius);
-    out.z = predict(f, out.z, f.linear_objective(), s.mu_factor, next);
-    mu *= s.mu_factor;
+    centre = out.z;
+    centre_mu = mu;
+    // After a success, lengthen the step again (back towards mu_factor).
+    sigma = std::max(s.mu_factor, sigma * sigma);
+    BarrierFunction next(lmi, mode, mu * sigma, margin, lmi.params.radius);
+    out.z = predict(f, out.z, f.linear_objective(), sigma, next);
+    mu *= sigma;
   }
   out.ok = false;
+  out.failure = SolveReason::IterationLimit;
   out.message = "centring-step limit reached before the duality gap";
   return out;
 }
@@ -195,7 +245,7 @@ std::vector<DualBlock> dual_at(const Lmi& lmi, BarrierFunction& f, const Eigen::
   if (!f.evaluate(z.data())) return out;
   const std::vector<Eigen::MatrixXd> W = f.inverses();
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
-    const Eigen::MatrixXd Z = f.mu() * W[k];
+    const Eigen::MatrixXd Z = (f.mu() * f.block_weight(k)) * W[k];
     out.push_back({lmi.blocks[k].name, 0.5 * (Z + Z.transpose())});
   }
   return out;
@@ -288,10 +338,8 @@ std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lm
   return best;
 }
 
-}  // namespace
-
-SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
-  const auto start = std::chrono::steady_clock::now();
+// The solve proper, on whatever system it is given (full, or a weighted reduction).
+SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
   SolveResult res;
   res.objective = objective;
   res.info.engine = detail::newton_engine_name();
@@ -321,11 +369,14 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
 
   if (res.t < 0.0) {
     res.status = SolveStatus::Feasible;
+    res.info.reason = SolveReason::Decided;
   } else if (res.t_lower > 0.0 && p1.ok) {
     res.status = SolveStatus::Infeasible;
+    res.info.reason = SolveReason::Decided;
     res.dual = infeasibility_dual(engine, lmi, p1, settings);
   } else {
     res.status = SolveStatus::Inaccurate;
+    res.info.reason = p1.ok ? SolveReason::GapTooWide : p1.failure;
     if (p1.ok) res.info.message = "t* is within the duality gap of 0: feasibility undecided";
   }
 
@@ -347,14 +398,89 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
         res.x = p2.z;
       } else {
         res.status = SolveStatus::Inaccurate;
+        res.info.reason = p2.failure;
       }
     } else {
       res.info.message = "margin " + sci(margin) + " exceeds the feasibility margin -t* = " +
                          sci(-res.t) + "; returned the feasp point";
     }
   }
-  res.lambda_max = block_lambda_max(lmi, res.x);
+  return res;
+}
+
+// The same system in u = x / s: F_ki -> s F_ki, radius R / s. The barrier keeps its radius
+// term as x / R, which covers R up to the largest double, but its Hessian holds R^-2, which
+// overflows for R below about 1e-154; in u the radius is 1 and nothing over- or underflows.
+// A dual point is the same matrices Z_k in both variables (c0 and positivity do not depend on
+// the scaling; residuals scale by s, and the verifier recomputes them from the original data).
+Lmi scale_variables(const Lmi& lmi, double s) {
+  Lmi out = lmi;
+  out.params.radius = lmi.params.radius / s;
+  for (auto& b : out.blocks)
+    for (auto& F : b.F)
+      for (auto& e : F) e.value *= s;
+  return out;
+}
+
+// Index of the eps-min block of the free eps with the largest lower bound, when the hard
+// bounds min_i <= eps_i cannot hold inside |x|_2 < R (sum_i min_i^2 >= R^2), else -1.
+int empty_domain_witness(const Lmi& lmi) {
+  double q2 = 0.0;
+  int best = -1;
+  double best_min = 0.0;
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
+    const AffineBlock& b = lmi.blocks[k];
+    // "eps<i>-min" is  min_i - eps_i <= 0:  F0 = min_i.
+    if (b.relaxed || b.name.size() < 4 || b.name.compare(b.name.size() - 4, 4, "-min") != 0) continue;
+    const double lo = b.F0(0, 0);
+    if (!(lo > 0.0)) continue;
+    q2 += (lo / lmi.params.radius) * (lo / lmi.params.radius);
+    if (lo > best_min) {
+      best_min = lo;
+      best = static_cast<int>(k);
+    }
+  }
+  return q2 >= 1.0 ? best : -1;
+}
+
+}  // namespace
+
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+  const auto start = std::chrono::steady_clock::now();
+  SolveResult res;
+  if (const int k = empty_domain_witness(lmi); k >= 0) {
+    // No point of the radius ball meets the hard bounds, so feasp's program is empty
+    // (t* = +inf, reported as the largest double). Z = 1 on that eps_i-min block, 0 elsewhere:
+    // c0 = min_i > 0 and the only residual is -1 (on eps_i), so no x with |x|_inf < min_i is
+    // feasible; the verifier accepts it when min_i >= R.
+    res.objective = objective;
+    res.status = SolveStatus::Infeasible;
+    res.t = res.t_lower = std::numeric_limits<double>::max();
+    res.x = Eigen::VectorXd::Zero(lmi.layout.count);
+    for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
+      res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
+    res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
+    res.info.engine = detail::newton_engine_name();
+    res.info.reason = SolveReason::Decided;
+    res.info.message = "the eps lower bounds cannot hold inside |x|_2 <= radius " + sci(lmi.params.radius) +
+                       ": feasp's program has no point";
+  } else {
+    const bool reduce = settings.reduce && detail::is_reducible(lmi);
+    const Lmi reduced = reduce ? detail::reduce_lmi(lmi) : Lmi{};
+    const Lmi& system = reduce ? reduced : lmi;
+    const double s = std::min(1.0, lmi.params.radius);
+    res = s < 1.0 ? solve_system(scale_variables(system, s), objective, settings)
+                  : solve_system(system, objective, settings);
+    res.x *= s;
+    if (reduce) {
+      res.x = detail::lift_primal(lmi, reduced, res.x);
+      res.dual = detail::lift_dual(lmi, reduced, res.dual);
+      res.info.reduced = true;
+      res.info.message += " (n = 1 symmetry reduction, lifted to n = " + std::to_string(lmi.layout.n) + ")";
+    }
+  }
   res.gamma = res.x[lmi.layout.gamma];
+  res.lambda_max = block_lambda_max(lmi, res.x);
   res.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
 }

@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 
@@ -175,7 +179,9 @@ TEST(SolveHelicopter, TStarIndependentOfChannelCount) {
   p.channels = 1;
   const double t1 = solve_lmi(build_lmi(p), Objective::Feasibility).t;
   p.channels = 3;
-  const double t3 = solve_lmi(build_lmi(p), Objective::Feasibility).t;
+  SolverSettings full;  // the full 30 x 30 system, not its n = 1 reduction
+  full.reduce = false;
+  const double t3 = solve_lmi(build_lmi(p), Objective::Feasibility, full).t;
   EXPECT_NEAR(t1, t3, 1e-7);
 }
 
@@ -271,4 +277,28 @@ TEST(SolveHelicopter, NoEpsilonRescuesM2OfAQuarterOrMore) {
   LmiParams p = helicopter(1e-3, 0.01, true);
   p.channels = 1;
   EXPECT_EQ(solve_lmi(build_lmi(p), Objective::Feasibility).status, SolveStatus::Feasible);
+}
+
+// Ipopt's Initialize() reads ./ipopt.opt: a file in the current folder must not change the
+// solve. The hostile file caps Ipopt at one iteration with a loose tolerance and asks for a
+// linear solver this build lacks; any of those would change the result or fail the solve.
+TEST(SolveIsolation, OptionFileInCurrentFolderIsIgnored) {
+  namespace fs = std::filesystem;
+  const Lmi lmi = build_lmi(helicopter(0.2, 0.3, false));
+  const SolveResult clean = solve_lmi(lmi, Objective::Feasibility);
+  const fs::path home = fs::current_path();
+  const fs::path dir = fs::temp_directory_path() / ("helisynth-ipopt-opt-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream opt(dir / "ipopt.opt");
+    opt << "max_iter 1\ntol 0.5\nacceptable_tol 0.5\nlinear_solver ma57\nprint_level 12\n";
+  }
+  fs::current_path(dir);
+  const SolveResult hostile = solve_lmi(lmi, Objective::Feasibility);
+  fs::current_path(home);
+  fs::remove_all(dir);
+  EXPECT_EQ(hostile.status, clean.status) << hostile.info.message;
+  EXPECT_EQ(hostile.t, clean.t);  // bit-identical: same options, same iterates
+  EXPECT_EQ(hostile.info.newton_iterations, clean.info.newton_iterations);
+  EXPECT_EQ(hostile.x, clean.x);
 }

@@ -68,6 +68,11 @@ struct Lmi {
   LmiParams params;
   VariableLayout layout;
   std::vector<AffineBlock> blocks;
+  // Weights of a symmetry-reduced system (src/reduce.hpp), empty for an ordinary one (all
+  // ones): block k counts block_weight[k] times in the log-det barrier, and feasp's radius
+  // constraint reads sum_i norm_weight[i] x_i^2 <= radius^2. The affine data is unweighted.
+  std::vector<double> block_weight;
+  std::vector<double> norm_weight;
   int total_size() const;  // sum of block sizes
 };
 

@@ -23,6 +23,16 @@ enum class SolveStatus {
 };
 const char* to_string(SolveStatus);
 
+/// Why a solve ended as it did; for Inaccurate, which of the three ways it stayed undecided.
+enum class SolveReason {
+  Decided,           // Feasible or Infeasible, with the objective solved when one was asked
+  IterationLimit,    // the centring-step limit or Ipopt's iteration limit was reached
+  GapTooWide,        // the path converged but |t*| is within the duality gap of 0
+  NumericalFailure,  // a centring step left the domain, stalled, or Ipopt failed
+};
+/// "decided", "iteration-limit", "gap-too-wide", "numerical-failure".
+const char* to_string(SolveReason);
+
 /// Every setting with its default, in one place.
 struct SolverSettings {
   double gap_tol = 1e-8;        // stop when m*mu <= gap_tol * max(1, |objective|)
@@ -32,6 +42,10 @@ struct SolverSettings {
   int max_newton = 200;         // Ipopt iterations per centring step
   double newton_tol = 1e-10;    // Ipopt 'tol' (gradient norm of the centring objective)
   bool verbose = false;         // Ipopt's own log on stderr
+  // Solve LMI (31) for n channels through its n = 1 reduction (the LMI is invariant under
+  // V -> Q^T V Q, see reduce.hpp) and lift primal and dual to n; only applies to an Lmi that
+  // is exactly build_lmi(lmi.params) with n >= 2. false: solve the full system.
+  bool reduce = true;
 };
 
 struct DualBlock {
@@ -48,6 +62,8 @@ struct SolveInfo {
   double seconds = 0.0;
   std::string engine;             // "Ipopt 3.x.y"
   std::string message;            // why it stopped
+  SolveReason reason = SolveReason::NumericalFailure;
+  bool reduced = false;           // solved as the n = 1 reduction and lifted
 };
 
 struct SolveResult {

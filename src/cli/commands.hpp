@@ -20,5 +20,6 @@ using Runner = std::function<int()>;
 void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
+void setup_export(CLI::App& app, Runner& run);
 
 }  // namespace helisynth::cli

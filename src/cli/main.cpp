@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   setup_synth(app, run);
   setup_verify(app, run);
   setup_simulate(app, run);
+  setup_export(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -126,6 +126,8 @@ void setup_synth(CLI::App& app, Runner& run) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_flag("--verbose-ipopt", o->solver.verbose, "Show Ipopt's iteration log (stderr)");
+  sub->add_flag("--no-reduce{false}", o->solver.reduce,
+                "Solve the full n-channel LMI instead of its n = 1 symmetry reduction (same t*, same certificate checks)");
   sub->callback([o, &run]() { run = [o]() { return run_synth(*o); }; });
 }
 

@@ -1,0 +1,244 @@
+#!/usr/bin/python3
+"""Second opinion on t* of LMI (31): helisynth against CVXOPT, CSDP and SDPA.
+
+For each case (the bundled problems and a generated set), solves feasp's program
+    minimise t  s.t.  relaxed blocks <= t I, eps bounds hard
+with
+  * helisynth    `helisynth synth P --json` (its own LMI builder and barrier solver);
+  * CVXOPT       the LMI built independently in Python by scripts/reference_lmi.py
+                 (cvxopt.solvers.sdp, its tolerance ladder);
+  * CSDP, SDPA   Debian's `csdp` and `sdpa` on `helisynth export P --format sdpa --no-radius`
+                 (the radius R = 1e9 is inactive at every optimum here, and reference_lmi.py
+                 solves without it too).
+Prints t* of each, the largest disagreement with helisynth over the solvers that report
+success, and median time ratios. Times: helisynth's in-process solve ("seconds" of --json) and
+its whole process; CVXOPT's solvers.sdp call only (not the Python LMI build); CSDP and SDPA as
+processes (their solve dominates). Cases are solved in turn, so all solvers see the same load.
+
+The generated set (seeded): random airframe inertias, M2 from the airframe over a random rate
+box (MODEL.md section 4a: the largest sigma_max(D(v))^2 over the box's vertices), M1 random
+(the rate-box derivation gives M1 = 0; a positive M1 tests the M1 terms), eps fixed or free,
+layouts, n = 1..8. M2 >= 1/4 is infeasible for every eps (reference_lmi.py), smaller M2 may be
+either.
+
+Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
+Needs the Debian python (numpy, cvxopt) and the packages coinor-csdp, sdpa.
+"""
+import argparse
+import itertools
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import reference_lmi as ref  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def m2_from_airframe(inertia, rates):
+    """MODEL.md 4a: M2 = max over the vertices v of the rate box of sigma_max(D(v))^2."""
+    Jxx, Jyy, Jzz = inertia
+    a1, a2, a3 = (Jyy - Jzz) / Jxx, (Jzz - Jxx) / Jyy, (Jxx - Jyy) / Jzz
+    best = 0.0
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        p, q, r = (s * w for s, w in zip(signs, rates))
+        D = np.array([[0, a1 * r, a1 * q], [a2 * r, 0, a2 * p], [a3 * q, a3 * p, 0]])
+        best = max(best, float(np.linalg.svd(D, compute_uv=False)[0] ** 2))
+    return best
+
+
+def spec_to_problem(name, spec, inertia=(0.26, 0.35, 0.29)):
+    eps = []
+    for i in range(6):
+        eps.append({"min": spec.eps_min[i], "max": spec.eps_max[i]} if spec.free[i] else spec.eps[i])
+    return {"name": name, "airframe": {"mass": 8, "gravity": 9.81, "inertia": list(inertia)},
+            "lmi": {"M1": spec.M1, "M2": spec.M2, "epsilon": eps, "channels": spec.n,
+                    "layout": spec.layout}}
+
+
+def problem_to_spec(doc):
+    lmi = doc["lmi"]
+    spec = ref.Spec(n=lmi.get("channels", 4), M1=lmi["M1"], M2=lmi["M2"],
+                    layout=lmi.get("layout", "corrected"))
+    eps = lmi["epsilon"]
+    if isinstance(eps, dict):
+        eps = [eps] * 6
+    for i, e in enumerate(eps):
+        if isinstance(e, dict):
+            spec.free[i] = True
+            spec.eps_min[i], spec.eps_max[i] = e["min"], e["max"]
+        else:
+            spec.eps[i] = e
+    return spec
+
+
+def generated_cases(count, seed):
+    rng = np.random.default_rng(seed)
+    cases = []
+    for k in range(count):
+        inertia = tuple(float(v) for v in rng.uniform(0.1, 1.0, 3))
+        rates = tuple(float(v) for v in rng.uniform(0.2, 2.0, 3))
+        n = int(rng.integers(1, 9))
+        spec = ref.Spec(n=n, M1=float(rng.choice([0.0, 10 ** rng.uniform(-3, -0.5)])),
+                        M2=m2_from_airframe(inertia, rates),
+                        layout=str(rng.choice(["corrected", "as-printed"])))
+        mode = k % 3
+        if mode == 0:      # all eps fixed
+            spec.eps = [float(v) for v in 10 ** rng.uniform(-1, 1, 6)]
+        elif mode == 1:    # all free
+            ref.all_free(spec)
+        else:              # eps1, eps2 fixed (controller gains), the rest free
+            spec.eps = [1.0] * 6
+            ref.all_free(spec, which=(3, 4, 5, 6))
+        name = "gen%02d_n%d_M2_%.3g_%s" % (k, n, spec.M2, ("fixed", "free", "free3456")[mode])
+        cases.append((name, spec_to_problem(name, spec, inertia)))
+    return cases
+
+
+def bundled_cases():
+    out = []
+    for f in ("aerospace2023.json", "default.json"):
+        with open(os.path.join(ROOT, "problems", f)) as fh:
+            doc = json.load(fh)
+        out.append((f[:-5], doc))
+    return out
+
+
+def run(cmd):
+    start = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    return p, time.perf_counter() - start
+
+
+def solve_helisynth(exe, path, tmp, extra=()):
+    p, wall = run([exe, "synth", path, "--json", "-q", "--no-replay", "-o", os.path.join(tmp, "c.json"), *extra])
+    if p.returncode not in (0, 1):
+        return {"ok": False, "error": (p.stderr or p.stdout).strip()[-200:], "process": wall}
+    s = json.loads(p.stdout)
+    return {"ok": True, "t": s["t"], "status": s["status"], "solve": s["seconds"], "process": wall}
+
+
+def solve_cvxopt(spec):
+    timer = {"solve": 0.0}
+    inner = ref.solvers.sdp
+
+    def timed(*a, **k):
+        start = time.perf_counter()
+        try:
+            return inner(*a, **k)
+        finally:
+            timer["solve"] += time.perf_counter() - start
+
+    ref.solvers.sdp = timed
+    try:
+        r = ref.solve(spec)
+    except Exception as e:  # a peer's failure is reported, not fatal
+        return {"ok": False, "error": repr(e)[:200]}
+    finally:
+        ref.solvers.sdp = inner
+    return {"ok": r["status"] == "optimal", "t": r["t_star"], "status": r["status"], "solve": timer["solve"]}
+
+
+def solve_csdp(datfile, tmp):
+    p, wall = run(["csdp", datfile, os.path.join(tmp, "csdp.sol")])
+    m = re.search(r"Dual objective value:\s*(\S+)", p.stdout)
+    if not m:
+        return {"ok": False, "error": p.stdout.strip()[-200:], "process": wall}
+    # Return code 0: success (solution to full accuracy); others are partial successes or failures.
+    return {"ok": p.returncode == 0, "t": float(m.group(1)), "code": p.returncode, "process": wall}
+
+
+def solve_sdpa(datfile, tmp):
+    out = os.path.join(tmp, "sdpa.out")
+    p, wall = run(["sdpa", "-ds", datfile, "-o", out])
+    text = open(out).read() if os.path.exists(out) else p.stdout
+    m = re.search(r"objValPrimal\s*=\s*(\S+)", text)
+    phase = re.search(r"phase\.value\s*=\s*(\S+)", text)
+    if not m:
+        return {"ok": False, "error": text.strip()[-200:], "process": wall}
+    ph = phase.group(1) if phase else "?"
+    return {"ok": ph == "pdOPT", "t": float(m.group(1)), "phase": ph, "process": wall}
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--helisynth", default=os.path.join(ROOT, "build", "helisynth"))
+    ap.add_argument("--cases", type=int, default=24, help="generated cases")
+    ap.add_argument("--seed", type=int, default=2023)
+    ap.add_argument("--json", action="store_true", help="JSON on stdout instead of the table")
+    args = ap.parse_args(argv)
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, doc in bundled_cases() + generated_cases(args.cases, args.seed):
+            path = os.path.join(tmp, "p.json")
+            with open(path, "w") as fh:
+                json.dump(doc, fh)
+            dat = os.path.join(tmp, "p.dat-s")
+            p, _ = run([args.helisynth, "export", path, "--format", "sdpa", "--no-radius", "-o", dat])
+            if p.returncode != 0:
+                raise SystemExit("export failed for %s: %s" % (name, p.stderr))
+            row = {"case": name, "n": doc["lmi"].get("channels", 4),
+                   "helisynth": solve_helisynth(args.helisynth, path, tmp),
+                   "cvxopt": solve_cvxopt(problem_to_spec(doc)),
+                   "csdp": solve_csdp(dat, tmp),
+                   "sdpa": solve_sdpa(dat, tmp)}
+            rows.append(row)
+
+    peers = ("cvxopt", "csdp", "sdpa")
+    worst = {q: 0.0 for q in peers}
+    for r in rows:
+        h = r["helisynth"]
+        r["diff"] = {}
+        for q in peers:
+            if h["ok"] and r[q]["ok"]:
+                d = abs(r[q]["t"] - h["t"])
+                r["diff"][q] = d
+                worst[q] = max(worst[q], d)
+
+    def ratio(q, key_peer, key_self):
+        vals = [r[q][key_peer] / r["helisynth"][key_self] for r in rows
+                if r["helisynth"]["ok"] and r[q].get(key_peer) and r["helisynth"].get(key_self)]
+        return statistics.median(vals) if vals else None
+
+    summary = {
+        "largest_abs_disagreement": worst,
+        "median_time_ratio_peer_over_helisynth": {
+            "cvxopt_solve / helisynth_solve": ratio("cvxopt", "solve", "solve"),
+            "csdp_process / helisynth_process": ratio("csdp", "process", "process"),
+            "sdpa_process / helisynth_process": ratio("sdpa", "process", "process"),
+        },
+        "peer_failures": {q: [r["case"] for r in rows if not r[q]["ok"]] for q in peers},
+        "helisynth_failures": [r["case"] for r in rows if not r["helisynth"]["ok"]],
+    }
+    if args.json:
+        json.dump({"cases": rows, "summary": summary}, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+
+    def fmt(s):
+        return ("%.9f" % s["t"]) if "t" in s else "failed"
+
+    print("%-34s %2s %-10s %14s %14s %14s %14s %9s %9s" % ("case", "n", "status", "helisynth", "cvxopt", "csdp",
+                                                          "sdpa", "h ms", "cvx ms"))
+    for r in rows:
+        h = r["helisynth"]
+        print("%-34s %2d %-10s %14s %14s %14s %14s %9.2f %9.2f" % (
+            r["case"], r["n"], h.get("status", "error"), fmt(h), fmt(r["cvxopt"]) + ("" if r["cvxopt"]["ok"] else "*"),
+            fmt(r["csdp"]) + ("" if r["csdp"]["ok"] else "*"), fmt(r["sdpa"]) + ("" if r["sdpa"]["ok"] else "*"),
+            1e3 * h.get("solve", float("nan")), 1e3 * r["cvxopt"].get("solve", float("nan"))))
+    print("(* = the peer did not report full success; left out of the disagreement)")
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
