@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 
 #include "barrier.hpp"
 #include "helisynth/solve.hpp"
+#include "helisynth/verify.hpp"
 
 using namespace helisynth;
 
@@ -301,4 +303,62 @@ TEST(SolveIsolation, OptionFileInCurrentFolderIsIgnored) {
   EXPECT_EQ(hostile.t, clean.t);  // bit-identical: same options, same iterates
   EXPECT_EQ(hostile.info.newton_iterations, clean.info.newton_iterations);
   EXPECT_EQ(hostile.x, clean.x);
+}
+
+// feasp's radius at the ends of the double range: R^2 over- or underflows, the solve must not.
+// R = 1e308 is inactive (t* as at R = 1e9, the reference radius). At R = 1e-300, x is 0 up
+// to rounding, so t* is the largest eigenvalue of the constant terms F_k0 of the relaxed
+// blocks (computed here by Eigen), and the dual point must prove infeasibility within R; with
+// free eps the lower bounds 0.01 cannot hold inside the ball at all.
+TEST(SolveRadius, ExtremeRadiiAreDecided) {
+  for (bool free_eps : {false, true}) {
+    LmiParams p = helicopter(0.2, 0.3, free_eps);
+    const double t_ref = solve_lmi(build_lmi(p), Objective::Feasibility).t;
+    p.radius = 1e308;
+    const SolveResult big = solve_lmi(build_lmi(p), Objective::Feasibility);
+    EXPECT_EQ(big.status, SolveStatus::Infeasible) << big.info.message;
+    EXPECT_NEAR(big.t, t_ref, 1e-6);
+
+    p.radius = 1e-300;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult tiny = solve_lmi(lmi, Objective::Feasibility);
+    ASSERT_EQ(tiny.status, SolveStatus::Infeasible) << tiny.info.message;
+    EXPECT_EQ(tiny.info.reason, SolveReason::Decided);
+    if (!free_eps) {
+      double t0 = -std::numeric_limits<double>::infinity();
+      for (const auto& b : lmi.blocks)
+        if (b.relaxed) t0 = std::max(t0, lambda_max(b.F0));
+      EXPECT_NEAR(tiny.t, t0, 1e-6);
+    }
+    std::vector<Eigen::MatrixXd> Z;
+    for (const auto& d : tiny.dual) Z.push_back(d.Z);
+    const DualProof proof = prove_infeasible(lmi, Z);
+    EXPECT_TRUE(proof.proven) << proof.detail;
+    EXPECT_GE(proof.radius, p.radius);
+  }
+}
+
+TEST(SolveReasonNames, EveryReasonHasItsName) {
+  EXPECT_STREQ(to_string(SolveReason::Decided), "decided");
+  EXPECT_STREQ(to_string(SolveReason::IterationLimit), "iteration-limit");
+  EXPECT_STREQ(to_string(SolveReason::GapTooWide), "gap-too-wide");
+  EXPECT_STREQ(to_string(SolveReason::NumericalFailure), "numerical-failure");
+}
+
+// An iteration limit the user set is reported as such, not as a numerical failure; a solve
+// stopped with t* near 0 inside the gap is "gap-too-wide".
+TEST(SolveReasonNames, UndecidedSolvesSayWhy) {
+  SolverSettings s;
+  s.max_outer = 2;
+  const SolveResult r = solve_lmi(build_lmi(helicopter(0.2, 0.3, false)), Objective::Feasibility, s);
+  EXPECT_EQ(r.status, SolveStatus::Inaccurate);
+  EXPECT_EQ(r.info.reason, SolveReason::IterationLimit) << r.info.message;
+  // diag(x, -x) <= t I has t* = 0 exactly (x = 0): never decidable by the sign of t.
+  Lmi lmi = hand_lmi(1);
+  Eigen::Matrix2d F0 = Eigen::Matrix2d::Zero(), F1;
+  F1 << 1, 0, 0, -1;
+  lmi.blocks.push_back(block("Z", F0, {F1}));
+  const SolveResult z = solve_lmi(lmi, Objective::Feasibility);
+  EXPECT_EQ(z.status, SolveStatus::Inaccurate);
+  EXPECT_EQ(z.info.reason, SolveReason::GapTooWide) << z.info.message;
 }
