@@ -1,5 +1,9 @@
-// Benchmarks of the LMI solve (issue 2): the paper's printed problem and the helicopter LMI at
-// n = 4, 8, 16 channels. Report medians: --benchmark_repetitions=N --benchmark_report_aggregates_only=true
+// Benchmarks of the LMI solve: the paper's printed problem, the helicopter LMI at n channels
+// through the n = 1 reduction (default) and in full (SolverSettings::reduce = false), and the
+// phase-2 objectives. Report medians:
+//   --benchmark_repetitions=N --benchmark_report_aggregates_only=true
+// "us_per_newton" is the solve time divided by its Newton iterations (the per-iteration cost
+// including every fixed cost of the solve).
 #include <benchmark/benchmark.h>
 
 #include "helisynth/problem.hpp"
@@ -8,6 +12,13 @@
 namespace {
 
 using namespace helisynth;
+
+void record(benchmark::State& state, const Lmi& lmi, const SolveResult& r) {
+  state.counters["variables"] = lmi.layout.count;
+  state.counters["newton"] = r.info.newton_iterations;
+  state.counters["us_per_newton"] = benchmark::Counter(
+      r.info.newton_iterations, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
 
 // The paper's problem file as bundled, through the loader: what `helisynth synth` solves.
 void BM_SynthPaperProblem(benchmark::State& state) {
@@ -20,42 +31,56 @@ void BM_SynthPaperProblem(benchmark::State& state) {
 }
 BENCHMARK(BM_SynthPaperProblem)->Unit(benchmark::kMillisecond);
 
-// Feasible variant (M1 = M2 = 0.01, eps1..eps6 free in [0.01, 1000]) at n channels.
-void BM_SolveFeasibleChannels(benchmark::State& state) {
+LmiParams feasible_params(int n) {
   LmiParams p;
   p.M1 = p.M2 = 0.01;
-  p.channels = static_cast<int>(state.range(0));
+  p.channels = n;
   for (auto& e : p.epsilon) {
     e.free = true;
     e.min = 0.01;
     e.max = 1000.0;
   }
-  const Lmi lmi = build_lmi(p);
-  int newton = 0;
-  for (auto _ : state) {
-    SolveResult r = solve_lmi(lmi, Objective::Feasibility);
-    newton = r.info.newton_iterations;
-    benchmark::DoNotOptimize(r.t);
-  }
-  state.counters["variables"] = lmi.layout.count;
-  state.counters["newton"] = newton;
+  return p;
 }
-BENCHMARK(BM_SolveFeasibleChannels)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
 
-// Printed (infeasible) instance at n channels: the path to a positive t* and its dual.
-void BM_SolvePrintedChannels(benchmark::State& state) {
+LmiParams printed_params(int n) {
   LmiParams p;
   p.M1 = 0.2;
   p.M2 = 0.3;
-  p.channels = static_cast<int>(state.range(0));
-  const Lmi lmi = build_lmi(p);
+  p.channels = n;
+  return p;
+}
+
+template <LmiParams (*Make)(int), bool kReduce>
+void BM_Solve(benchmark::State& state) {
+  const Lmi lmi = build_lmi(Make(static_cast<int>(state.range(0))));
+  SolverSettings s;
+  s.reduce = kReduce;
+  SolveResult r;
   for (auto _ : state) {
-    SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+    r = solve_lmi(lmi, Objective::Feasibility, s);
     benchmark::DoNotOptimize(r.t);
   }
-  state.counters["variables"] = lmi.layout.count;
+  record(state, lmi, r);
 }
-BENCHMARK(BM_SolvePrintedChannels)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, feasible_params, true)->Name("BM_FeasibleReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
+// problems/default.json's LMI for each objective (0 feasibility, 1 max-decay, 2 analytic centre).
+void BM_DefaultObjective(benchmark::State& state) {
+  const Problem p = load_problem_file(std::string(HELISYNTH_SOURCE_DIR) + "/problems/default.json");
+  const Lmi lmi = build_lmi(p.lmi);
+  const Objective obj[] = {Objective::Feasibility, Objective::MaxDecay, Objective::AnalyticCenter};
+  SolveResult r;
+  for (auto _ : state) {
+    r = solve_lmi(lmi, obj[state.range(0)]);
+    benchmark::DoNotOptimize(r.t);
+  }
+  record(state, lmi, r);
+}
+BENCHMARK(BM_DefaultObjective)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -16,8 +16,10 @@ its whole process; CVXOPT's solvers.sdp call only (not the Python LMI build); CS
 processes (their solve dominates). Cases are solved in turn, so all solvers see the same load.
 
 The generated set (seeded): random airframe inertias, M2 from the airframe over a random rate
-box (MODEL.md section 4a: the largest sigma_max(D(v))^2 over the box's vertices), M1 random
-(the rate-box derivation gives M1 = 0; a positive M1 tests the M1 terms), eps fixed or free,
+box (MODEL.md section 4a: the largest sigma_max(D(v))^2 over the box's vertices), rate box
+log-uniform in [0.02, 2] rad/s (a tenth of that in every other case), M1 log-uniform in
+[1e-3, 0.3] (in [1e-3, 1e-2] in every other case) (the rate-box derivation gives
+M1 = 0, which the problem schema rejects; a positive M1 tests the M1 terms), eps fixed or free,
 layouts, n = 1..8. M2 >= 1/4 is infeasible for every eps (reference_lmi.py), smaller M2 may be
 either.
 
@@ -85,9 +87,13 @@ def generated_cases(count, seed):
     cases = []
     for k in range(count):
         inertia = tuple(float(v) for v in rng.uniform(0.1, 1.0, 3))
-        rates = tuple(float(v) for v in rng.uniform(0.2, 2.0, 3))
+        rates = tuple(float(v) for v in 10 ** rng.uniform(-1.7, 0.3, 3))
         n = int(rng.integers(1, 9))
-        spec = ref.Spec(n=n, M1=float(rng.choice([0.0, 10 ** rng.uniform(-3, -0.5)])),
+        # Every other case with small bounds, where (31) can be feasible.
+        small = k % 2 == 1
+        if small:
+            rates = tuple(r / 10 for r in rates)
+        spec = ref.Spec(n=n, M1=float(10 ** rng.uniform(-3, -2 if small else -0.5)),
                         M2=m2_from_airframe(inertia, rates),
                         layout=str(rng.choice(["corrected", "as-printed"])))
         mode = k % 3
@@ -148,16 +154,23 @@ def solve_cvxopt(spec):
 
 
 def solve_csdp(datfile, tmp):
-    p, wall = run(["csdp", datfile, os.path.join(tmp, "csdp.sol")])
-    m = re.search(r"Dual objective value:\s*(\S+)", p.stdout)
-    if not m:
+    sol = os.path.join(tmp, "csdp.sol")
+    if os.path.exists(sol):
+        os.remove(sol)
+    p, wall = run(["csdp", datfile, sol])
+    if not os.path.exists(sol):
         return {"ok": False, "error": p.stdout.strip()[-200:], "process": wall}
+    # The solution file's first line is y = (x, t) in full precision (the log prints 8 digits).
+    with open(sol) as fh:
+        y = [float(v) for v in fh.readline().split()]
     # Return code 0: success (solution to full accuracy); others are partial successes or failures.
-    return {"ok": p.returncode == 0, "t": float(m.group(1)), "code": p.returncode, "process": wall}
+    return {"ok": p.returncode == 0, "t": y[-1], "code": p.returncode, "process": wall}
 
 
 def solve_sdpa(datfile, tmp):
     out = os.path.join(tmp, "sdpa.out")
+    if os.path.exists(out):
+        os.remove(out)
     p, wall = run(["sdpa", "-ds", datfile, "-o", out])
     text = open(out).read() if os.path.exists(out) else p.stdout
     m = re.search(r"objValPrimal\s*=\s*(\S+)", text)
@@ -195,14 +208,17 @@ def main(argv):
 
     peers = ("cvxopt", "csdp", "sdpa")
     worst = {q: 0.0 for q in peers}
+    worst_any = {q: 0.0 for q in peers}  # including answers the peer did not call optimal
     for r in rows:
         h = r["helisynth"]
         r["diff"] = {}
         for q in peers:
-            if h["ok"] and r[q]["ok"]:
+            if h["ok"] and "t" in r[q]:
                 d = abs(r[q]["t"] - h["t"])
                 r["diff"][q] = d
-                worst[q] = max(worst[q], d)
+                worst_any[q] = max(worst_any[q], d)
+                if r[q]["ok"]:
+                    worst[q] = max(worst[q], d)
 
     def ratio(q, key_peer, key_self):
         vals = [r[q][key_peer] / r["helisynth"][key_self] for r in rows
@@ -211,6 +227,9 @@ def main(argv):
 
     summary = {
         "largest_abs_disagreement": worst,
+        "largest_abs_disagreement_including_unconverged_peers": worst_any,
+        "feasible_cases": sum(1 for r in rows if r["helisynth"].get("status") == "feasible"),
+        "cases": len(rows),
         "median_time_ratio_peer_over_helisynth": {
             "cvxopt_solve / helisynth_solve": ratio("cvxopt", "solve", "solve"),
             "csdp_process / helisynth_process": ratio("csdp", "process", "process"),
