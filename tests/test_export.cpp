@@ -3,16 +3,23 @@
 // sum_i y_i G_i - G_0 equals t I - F_k(x) (relaxed), -F_k(x) (hard) and the radius block.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <Eigen/Dense>
 
 #include "helisynth/export.hpp"
 #include "helisynth/lmi.hpp"
+#include "helisynth/problem.hpp"
 
 namespace helisynth {
 namespace {
@@ -127,6 +134,31 @@ TEST(ExportSdpa, RadiusBlockCanBeLeftOut) {
   o.radius_block = false;
   const SdpaProblem p = parse(to_sdpa(lmi, o));
   EXPECT_EQ(p.block_struct, (std::vector<int>{40, 8, 4, 4, -1}));
+}
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The subcommand writes exactly to_sdpa of the problem's LMI; bad input is exit 2 with no file.
+TEST(ExportCli, WritesTheProblemsProgramAndNothingOnBadInput) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("helisynth-export-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string problem = std::string(HELISYNTH_SOURCE_DIR) + "/problems/aerospace2023.json";
+  const fs::path out = dir / "paper.dat-s";
+  ASSERT_EQ(run("export " + problem + " --format sdpa -o " + out.string()), 0);
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, to_sdpa(build_lmi(load_problem_file(problem).lmi)));
+  const fs::path bad_out = dir / "bad.dat-s";
+  const std::string bad = std::string(HELISYNTH_SOURCE_DIR) + "/tests/data/bad/airframe_mass_zero.json";
+  EXPECT_EQ(run("export " + bad + " -o " + bad_out.string()), 2);
+  EXPECT_EQ(run("export " + problem + " --format lp -o " + bad_out.string()), 2);
+  EXPECT_FALSE(fs::exists(bad_out));
+  fs::remove_all(dir);
 }
 
 }  // namespace

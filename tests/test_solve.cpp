@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "barrier.hpp"
+#include "reduce.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
 
@@ -250,6 +251,65 @@ TEST(Barrier, DerivativesMatchFiniteDifferences) {
         EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
     }
   }
+}
+
+// The weighted barrier of the n = 1 reduction (block weights n, norm weights n on the
+// matrix variables) against central differences, at a small radius where the radius term
+// matters, and against the full n = 3 barrier at the lifted point: same value up to the
+// dropped constant 2 log R, and gradients related by the lift (src/reduce.hpp).
+TEST(Barrier, WeightedReductionDerivativesMatchFiniteDifferences) {
+  LmiParams p = helicopter(0.2, 0.3, true);
+  p.channels = 3;
+  p.radius = 40.0;
+  const Lmi full = build_lmi(p);
+  const Lmi red = detail::reduce_lmi(full);
+  Decision d;
+  d.P1 = Eigen::MatrixXd::Constant(1, 1, 3.0);
+  d.P3 = Eigen::MatrixXd::Constant(1, 1, 2.0);
+  d.P2 = Eigen::MatrixXd::Constant(1, 1, 0.1);
+  d.X = Eigen::MatrixXd::Constant(1, 1, 0.4);
+  d.Y = Eigen::MatrixXd::Constant(1, 1, 0.2);
+  d.gamma = 0.5;
+  d.epsilon = {1.0, 1.0, 0.5, 3.0, 1.5, 0.8};
+  Eigen::VectorXd x1 = pack(red, d);
+  double top = -1e300;
+  for (const auto& b : red.blocks)
+    if (b.relaxed) top = std::max(top, lambda_max(b.evaluate(x1)));
+  Eigen::VectorXd z(x1.size() + 1);
+  z << x1, top + 1.0;
+  detail::BarrierFunction f(red, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
+  ASSERT_TRUE(f.evaluate(z.data()));
+  const Eigen::VectorXd g = f.gradient();
+  const Eigen::MatrixXd H = f.hessian();
+  const double f0 = f.value();
+  const double h = 1e-6;
+  for (int i = 0; i < z.size(); ++i) {
+    Eigen::VectorXd zp = z, zm = z;
+    zp[i] += h;
+    zm[i] -= h;
+    ASSERT_TRUE(f.evaluate(zp.data()));
+    const double fp = f.value();
+    const Eigen::VectorXd gp = f.gradient();
+    ASSERT_TRUE(f.evaluate(zm.data()));
+    const double fm = f.value();
+    const Eigen::VectorXd gm = f.gradient();
+    EXPECT_NEAR(g[i], (fp - fm) / (2 * h), 1e-6 * std::max(1.0, std::abs(g[i]))) << "gradient " << i;
+    const Eigen::VectorXd col = (gp - gm) / (2 * h);
+    for (int j = 0; j < z.size(); ++j)
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
+  }
+  // The full barrier at the lifted point: phi_full = phi_reduced (the constant 2 log R is
+  // dropped in both), and d phi_full / d V[a,a] = d phi_reduced / d v / n.
+  Eigen::VectorXd zf(full.layout.count + 1);
+  zf << detail::lift_primal(full, red, x1), z[z.size() - 1];
+  detail::BarrierFunction ff(full, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
+  ASSERT_TRUE(ff.evaluate(zf.data()));
+  EXPECT_NEAR(ff.value(), f0, 1e-12 * std::abs(f0));
+  const Eigen::VectorXd gf = ff.gradient();
+  EXPECT_NEAR(gf[full.layout.X], g[red.layout.X] / 3.0, 1e-12);           // X[0,0]
+  EXPECT_NEAR(gf[full.layout.X + 4], g[red.layout.X] / 3.0, 1e-12);       // X[1,1]
+  EXPECT_NEAR(gf[full.layout.gamma], g[red.layout.gamma], 1e-12);
+  EXPECT_NEAR(gf[gf.size() - 1], g[g.size() - 1], 1e-12);                  // t
 }
 
 TEST(Barrier, OutsideTheDomainIsAnEvaluationError) {
