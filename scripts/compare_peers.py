@@ -23,7 +23,12 @@ M1 = 0, which the problem schema rejects; a positive M1 tests the M1 terms), eps
 layouts, n = 1..8. M2 >= 1/4 is infeasible for every eps (reference_lmi.py), smaller M2 may be
 either.
 
+--paper-ratio K: instead, solve problems/aerospace2023.json K times alternately with helisynth
+(in-process solve time) and cvxopt (solvers.sdp time) and print both medians and their ratio,
+plus the whole helisynth process against the whole `reference_lmi.py solve` process.
+
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
+                        [--paper-ratio K]
 Needs the Debian python (numpy, cvxopt) and the packages coinor-csdp, sdpa.
 """
 import argparse
@@ -181,13 +186,42 @@ def solve_sdpa(datfile, tmp):
     return {"ok": ph == "pdOPT", "t": float(m.group(1)), "phase": ph, "process": wall}
 
 
+def paper_ratio(args):
+    path = os.path.join(ROOT, "problems", "aerospace2023.json")
+    with open(path) as fh:
+        spec = problem_to_spec(json.load(fh))
+    h_solve, c_solve, h_proc, c_proc = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.paper_ratio):
+            h = solve_helisynth(args.helisynth, path, tmp)
+            c = solve_cvxopt(spec)
+            _, c_wall = run([sys.executable, os.path.join(ROOT, "scripts", "reference_lmi.py"), "solve",
+                             "--n", "4", "--M1", "0.2", "--M2", "0.3"])
+            h_solve.append(h["solve"])
+            h_proc.append(h["process"])
+            c_solve.append(c["solve"])
+            c_proc.append(c_wall)
+    med = statistics.median
+    out = {"runs": args.paper_ratio,
+           "helisynth_solve_ms": 1e3 * med(h_solve), "cvxopt_solve_ms": 1e3 * med(c_solve),
+           "solve_ratio": med(c_solve) / med(h_solve),
+           "helisynth_process_ms": 1e3 * med(h_proc), "python_process_ms": 1e3 * med(c_proc),
+           "process_ratio": med(c_proc) / med(h_proc)}
+    print(json.dumps(out, indent=1))
+    return 0
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--helisynth", default=os.path.join(ROOT, "build", "helisynth"))
     ap.add_argument("--cases", type=int, default=24, help="generated cases")
     ap.add_argument("--seed", type=int, default=2023)
     ap.add_argument("--json", action="store_true", help="JSON on stdout instead of the table")
+    ap.add_argument("--paper-ratio", type=int, default=0, metavar="K",
+                    help="only time the paper problem, K alternating runs per solver")
     args = ap.parse_args(argv)
+    if args.paper_ratio > 0:
+        return paper_ratio(args)
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -19,11 +19,19 @@ namespace {
 // inertia-checked) Newton step on phi.
 class CentringNlp : public Ipopt::TNLP {
  public:
-  CentringNlp(BarrierFunction& f, const Eigen::VectorXd& z0) : f_(f), z_(z0) {}
+  explicit CentringNlp(int dimension) : n_(dimension) {}
+
+  /// The objective and start point of the next (Re)OptimizeTNLP call.
+  void reset(BarrierFunction& f, const Eigen::VectorXd& z0) {
+    f_ = &f;
+    z_ = z0;
+    valid_ = false;
+  }
+  int dimension() const { return n_; }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
-    n = f_.dimension();
+    n = n_;
     m = 0;
     nnz_jac_g = 0;
     nnz_h_lag = n * (n + 1) / 2;
@@ -49,13 +57,13 @@ class CentringNlp : public Ipopt::TNLP {
 
   bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj) override {
     if (!refresh(x, new_x)) return false;
-    obj = f_.value();
+    obj = f_->value();
     return true;
   }
 
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number* grad) override {
     if (!refresh(x, new_x)) return false;
-    const Eigen::VectorXd& g = f_.gradient();
+    const Eigen::VectorXd& g = f_->gradient();
     for (Ipopt::Index i = 0; i < n; ++i) grad[i] = g[i];
     return true;
   }
@@ -80,7 +88,7 @@ class CentringNlp : public Ipopt::TNLP {
       return true;
     }
     if (!refresh(x, new_x)) return false;
-    const Eigen::MatrixXd& H = f_.hessian();
+    const Eigen::MatrixXd& H = f_->hessian();
     Ipopt::Index k = 0;
     for (Ipopt::Index i = 0; i < n; ++i)
       for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * H(i, j);
@@ -99,11 +107,12 @@ class CentringNlp : public Ipopt::TNLP {
   // Ipopt's new_x says whether x changed since the last call; an evaluation error leaves
   // the function object without a valid point, so track validity ourselves.
   bool refresh(const Ipopt::Number* x, bool new_x) {
-    if (new_x || !valid_) valid_ = f_.evaluate(x);
+    if (new_x || !valid_) valid_ = f_->evaluate(x);
     return valid_;
   }
 
-  BarrierFunction& f_;
+  int n_;
+  BarrierFunction* f_ = nullptr;
   Eigen::VectorXd z_;
   bool valid_ = false;
 };
@@ -115,6 +124,10 @@ std::string newton_engine_name() { return std::string("Ipopt ") + IPOPT_VERSION;
 struct NewtonEngine::Backend {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   bool ready = false;
+  // The NLP of the last call: ReOptimizeTNLP reuses Ipopt's algorithm objects, MUMPS instance
+  // and symbolic analysis for the same TNLP object, which centring steps of one path share
+  // (same dimension and dense Hessian structure); options are re-read on every call.
+  Ipopt::SmartPtr<CentringNlp> nlp;
 };
 
 NewtonEngine::NewtonEngine(bool verbose) : backend_(std::make_unique<Backend>()) {
@@ -155,8 +168,12 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
   opt.SetNumericValue("acceptable_dual_inf_tol", s.acceptable_tol);
   opt.SetIntegerValue("max_iter", s.max_iterations);
   opt.SetIntegerValue("acceptable_iter", s.acceptable_iter);
-  Ipopt::SmartPtr<CentringNlp> nlp = new CentringNlp(f, z0);
-  const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  Ipopt::SmartPtr<CentringNlp>& nlp = backend_->nlp;
+  const bool again = IsValid(nlp) && nlp->dimension() == f.dimension();
+  if (!again) nlp = new CentringNlp(f.dimension());
+  nlp->reset(f, z0);
+  const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(GetRawPtr(nlp));
+  const Ipopt::ApplicationReturnStatus status = again ? app->ReOptimizeTNLP(tnlp) : app->OptimizeTNLP(tnlp);
   out.z = nlp->solution();
   Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   if (IsValid(stats)) out.iterations = stats->IterationCount();
