@@ -6,6 +6,8 @@
 // including every fixed cost of the solve).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 
@@ -81,6 +83,36 @@ void BM_DefaultObjective(benchmark::State& state) {
   record(state, lmi, r);
 }
 BENCHMARK(BM_DefaultObjective)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// A sweep over M2 (problems/default.json's LMI, M2 = 0.010, 0.0105, ..., 0.0145), each
+// problem started cold (range(0) = 0) or from its neighbour's solution at mu = 10^-range(0).
+// Counters: total Newton iterations of the sweep, and how many solves kept the warm start.
+void BM_SweepM2(benchmark::State& state) {
+  const Problem base = load_problem_file(std::string(HELISYNTH_SOURCE_DIR) + "/problems/default.json");
+  const int k = static_cast<int>(state.range(0));
+  int newton = 0;
+  int warm = 0;
+  for (auto _ : state) {
+    newton = 0;
+    warm = 0;
+    Eigen::VectorXd previous;
+    for (int i = 0; i < 10; ++i) {
+      LmiParams p = base.lmi;
+      p.M2 = 0.010 + 0.0005 * i;
+      const Lmi lmi = build_lmi(p);
+      const SolveResult r = k == 0 || previous.size() == 0
+                                ? solve_lmi(lmi, Objective::Feasibility)
+                                : solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{previous, std::pow(10.0, -k)});
+      newton += r.info.newton_iterations;
+      warm += r.info.warm_started ? 1 : 0;
+      previous = r.x;
+      benchmark::DoNotOptimize(r.t);
+    }
+  }
+  state.counters["newton"] = newton;
+  state.counters["warm_kept"] = warm;
+}
+BENCHMARK(BM_SweepM2)->DenseRange(0, 6)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

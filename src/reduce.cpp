@@ -62,6 +62,21 @@ Eigen::VectorXd lift_primal(const Lmi& full, const Lmi& reduced, const Eigen::Ve
   return pack(full, d);
 }
 
+Eigen::VectorXd reduce_point(const Lmi& full, const Lmi& reduced, const Eigen::VectorXd& x) {
+  const Decision d = unpack(full, x);
+  const double n = full.layout.n;
+  auto mean = [&](const Eigen::MatrixXd& V) { return Eigen::MatrixXd::Constant(1, 1, V.trace() / n); };
+  Decision d1;
+  d1.P1 = mean(d.P1);
+  d1.P2 = mean(d.P2);
+  d1.P3 = mean(d.P3);
+  d1.X = mean(d.X);
+  d1.Y = mean(d.Y);
+  d1.gamma = d.gamma;
+  d1.epsilon = d.epsilon;
+  return pack(reduced, d1);
+}
+
 std::vector<DualBlock> lift_dual(const Lmi& full, const Lmi& reduced, const std::vector<DualBlock>& Z1) {
   std::vector<DualBlock> out;
   if (Z1.size() != full.blocks.size()) return out;

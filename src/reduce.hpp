@@ -48,6 +48,10 @@ Lmi reduce_lmi(const Lmi& full);
 /// x of `full` with every matrix variable v I_n and the scalars copied.
 Eigen::VectorXd lift_primal(const Lmi& full, const Lmi& reduced, const Eigen::VectorXd& x1);
 
+/// The isotropic part of a full-n point (v = tr V / n, scalars copied) as a point of the
+/// reduction: the average over the signed permutations, so it keeps strict feasibility.
+Eigen::VectorXd reduce_point(const Lmi& full, const Lmi& reduced, const Eigen::VectorXd& x);
+
 /// Z_k = (Z1_k (x) I_n) / n for lifted blocks, Z1_k for scalar ones.
 std::vector<DualBlock> lift_dual(const Lmi& full, const Lmi& reduced, const std::vector<DualBlock>& Z1);
 

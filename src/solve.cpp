@@ -152,8 +152,9 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
 // Intermediate centres are loose (a Newton decrement well below 1 is all path-following
 // needs); the last one is polished to newton_tol, because the gap bound and the dual point
 // are only as good as its centring.
+// mu_start > 0 resumes the path at that weight (a warm start) instead of the most central one.
 PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMode mode, double margin,
-                        Eigen::VectorXd z0, const SolverSettings& s) {
+                        Eigen::VectorXd z0, const SolverSettings& s, double mu_start = 0.0) {
   PathOutcome out;
   detail::NewtonSettings loose;
   loose.max_iterations = s.max_newton;
@@ -171,7 +172,11 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   tight.acceptable_tol = std::max(1e-5, 1e3 * tight.tol);
   tight.acceptable_iter = 2;
   double mu = s.mu_init;
-  if (mode != BarrierMode::Centre) mu = most_central_mu(lmi, mode, margin, z0, s.mu_init);
+  if (mu_start > 0.0) {
+    mu = mu_start;
+  } else if (mode != BarrierMode::Centre) {
+    mu = most_central_mu(lmi, mode, margin, z0, s.mu_init);
+  }
   out.z = std::move(z0);
   // A long step in mu can leave the iterate many Dikin-ellipsoid radii from the new centre
   // (e.g. when a free eps must travel to its far bound), where Newton crawls about one radius
@@ -338,24 +343,53 @@ std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lm
   return best;
 }
 
+// z = (x, t) with t = lambda_max of the relaxed blocks at x + shift.
+Eigen::VectorXd lift_t(const Lmi& lmi, const Eigen::VectorXd& x, double shift) {
+  Eigen::VectorXd z(x.size() + 1);
+  z.head(x.size()) = x;
+  double lmax = -std::numeric_limits<double>::infinity();
+  const std::vector<double> l = block_lambda_max(lmi, x);
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
+    if (lmi.blocks[k].relaxed) lmax = std::max(lmax, l[k]);
+  z[x.size()] = lmax + shift;
+  return z;
+}
+
+// The phase-1 start of a warm start (x in this system's variables), or empty when it is not
+// strictly inside the hard bounds and the radius.
+Eigen::VectorXd warm_point(const Lmi& lmi, const WarmStart& w) {
+  if (w.x.size() != lmi.layout.count || !w.x.allFinite() || !(w.mu > 0.0)) return {};
+  BarrierFunction probe(lmi, BarrierMode::Feasibility, w.mu, 0.0, lmi.params.radius);
+  const Eigen::VectorXd z = lift_t(lmi, w.x, std::sqrt(probe.barrier_degree()) * w.mu);
+  if (!probe.evaluate(z.data())) return {};
+  return z;
+}
+
 // The solve proper, on whatever system it is given (full, or a weighted reduction).
-SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettings& settings,
+                         const WarmStart* warm = nullptr) {
   SolveResult res;
   res.objective = objective;
   res.info.engine = detail::newton_engine_name();
 
   // Phase 1, feasp: minimise t over (x, t).
-  const Eigen::VectorXd x0 = initial_point(lmi);
-  Eigen::VectorXd z0(x0.size() + 1);
-  z0.head(x0.size()) = x0;
-  double lmax = -std::numeric_limits<double>::infinity();
-  const std::vector<double> l0 = block_lambda_max(lmi, x0);
-  for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
-    if (lmi.blocks[k].relaxed) lmax = std::max(lmax, l0[k]);
-  z0[x0.size()] = lmax + 1.0;
+  Eigen::VectorXd z0 = warm ? warm_point(lmi, *warm) : Eigen::VectorXd();
+  res.info.warm_started = z0.size() > 0;
+  const double mu_start = res.info.warm_started ? warm->mu : 0.0;
+  if (!res.info.warm_started) z0 = lift_t(lmi, initial_point(lmi), 1.0);
 
   detail::NewtonEngine engine(settings.verbose);
-  PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings);
+  PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
+  if (res.info.warm_started && !p1.ok) {
+    // A start too far from the new centre at that mu: the cold start decides (and the
+    // iterations of both count).
+    const int spent = p1.newton;
+    const int outer = p1.outer;
+    p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, lift_t(lmi, initial_point(lmi), 1.0), settings);
+    p1.newton += spent;
+    p1.outer += outer;
+    res.info.warm_started = false;
+  }
   const int nx = lmi.layout.count;
   res.x = p1.z.head(nx);
   res.t = p1.z[nx];
@@ -445,7 +479,11 @@ int empty_domain_witness(const Lmi& lmi) {
 
 }  // namespace
 
-SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+namespace {
+
+// Reduction (when it applies), variable scaling (tiny radius), solve, and the way back.
+SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSettings& settings,
+                           const WarmStart* warm) {
   const auto start = std::chrono::steady_clock::now();
   SolveResult res;
   if (const int k = empty_domain_witness(lmi); k >= 0) {
@@ -469,8 +507,16 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
     const Lmi reduced = reduce ? detail::reduce_lmi(lmi) : Lmi{};
     const Lmi& system = reduce ? reduced : lmi;
     const double s = std::min(1.0, lmi.params.radius);
-    res = s < 1.0 ? solve_system(scale_variables(system, s), objective, settings)
-                  : solve_system(system, objective, settings);
+    // The warm start in the variables of the system actually solved.
+    WarmStart w;
+    if (warm) {
+      w = *warm;
+      if (reduce && w.x.size() == lmi.layout.count) w.x = detail::reduce_point(lmi, reduced, w.x);
+      w.x /= s;
+    }
+    const WarmStart* wp = warm ? &w : nullptr;
+    res = s < 1.0 ? solve_system(scale_variables(system, s), objective, settings, wp)
+                  : solve_system(system, objective, settings, wp);
     res.x *= s;
     if (reduce) {
       res.x = detail::lift_primal(lmi, reduced, res.x);
@@ -483,6 +529,16 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
   res.lambda_max = block_lambda_max(lmi, res.x);
   res.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
+}
+
+}  // namespace
+
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+  return solve_lmi_from(lmi, objective, settings, nullptr);
+}
+
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start) {
+  return solve_lmi_from(lmi, objective, settings, &start);
 }
 
 }  // namespace helisynth

@@ -422,3 +422,43 @@ TEST(SolveReasonNames, UndecidedSolvesSayWhy) {
   EXPECT_EQ(z.status, SolveStatus::Inaccurate);
   EXPECT_EQ(z.info.reason, SolveReason::GapTooWide) << z.info.message;
 }
+
+// Warm starts (a sweep's neighbour): the verdict and t* are the cold start's, the dual still
+// proves infeasibility, and an unusable start is rejected rather than trusted.
+TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
+  LmiParams p = helicopter(0.01, 0.01, false);
+  for (std::size_t i = 2; i < 6; ++i) {
+    p.epsilon[i].free = true;
+    p.epsilon[i].min = 0.01;
+    p.epsilon[i].max = 1000.0;
+  }
+  const SolveResult neighbour = solve_lmi(build_lmi(p), Objective::Feasibility);
+  ASSERT_EQ(neighbour.status, SolveStatus::Feasible);
+  for (double M2 : {0.011, 0.05, 0.3}) {  // 0.3 >= 1/4: infeasible for every eps
+    p.M2 = M2;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult cold = solve_lmi(lmi, Objective::Feasibility);
+    for (double mu : {1e-2, 1e-4}) {
+      const SolveResult warm = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{neighbour.x, mu});
+      EXPECT_EQ(warm.status, cold.status) << "M2 = " << M2 << ", mu = " << mu << ": " << warm.info.message;
+      EXPECT_NEAR(warm.t, cold.t, 1e-7) << "M2 = " << M2 << ", mu = " << mu;
+      if (warm.status == SolveStatus::Infeasible) {
+        std::vector<Eigen::MatrixXd> Z;
+        for (const auto& d : warm.dual) Z.push_back(d.Z);
+        const DualProof proof = prove_infeasible(lmi, Z);
+        EXPECT_TRUE(proof.proven) << proof.detail;
+        EXPECT_GE(proof.radius, lmi.params.radius);
+      }
+    }
+  }
+  p.M2 = 0.0105;  // a close neighbour: the path from the warm start goes through
+  EXPECT_TRUE(solve_lmi(build_lmi(p), Objective::Feasibility, {}, WarmStart{neighbour.x, 1e-3}).info.warm_started);
+  const Lmi lmi = build_lmi(p);
+  const SolveResult wrong_size = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{Eigen::VectorXd::Zero(3), 1e-3});
+  EXPECT_FALSE(wrong_size.info.warm_started);
+  Eigen::VectorXd outside = neighbour.x;
+  outside[lmi.layout.eps[2]] = 2000.0;  // above eps3's max
+  const SolveResult rejected = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{outside, 1e-3});
+  EXPECT_FALSE(rejected.info.warm_started);
+  EXPECT_EQ(rejected.status, solve_lmi(lmi, Objective::Feasibility).status);
+}

@@ -64,6 +64,8 @@ struct SolveInfo {
   std::string message;            // why it stopped
   SolveReason reason = SolveReason::NumericalFailure;
   bool reduced = false;           // solved as the n = 1 reduction and lifted
+  bool warm_started = false;      // phase 1 followed the path from a WarmStart (not rejected
+                                  // up front, nor abandoned for the cold start on failure)
 };
 
 struct SolveResult {
@@ -81,5 +83,18 @@ struct SolveResult {
 /// Solves `lmi` for `objective` (Feasibility first; MaxDecay and AnalyticCenter then start
 /// from its point). Never throws for solver outcomes.
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings = {});
+
+/// A start for a sequence of nearby problems (a sweep): a neighbour's solution x (layout of
+/// the Lmi being solved) and the barrier weight mu at which phase 1 resumes the path, larger
+/// than the neighbour's last mu so that the first centring absorbs the change of data. t
+/// starts at lambda_max(x) + sqrt(m) mu (at a centre, t - lambda_max lies between mu and m mu).
+/// Rejected, and the cold start used, when x has the wrong size, mu is not positive, or x
+/// violates a hard eps bound or the radius; abandoned for the cold start when the path from
+/// it fails. The verdict does not depend on the start.
+struct WarmStart {
+  Eigen::VectorXd x;
+  double mu = 1e-3;
+};
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start);
 
 }  // namespace helisynth
