@@ -7,7 +7,8 @@ with
   * helisynth    `helisynth synth P --json` (its own LMI builder and barrier solver);
   * CVXOPT       the LMI built independently in Python by scripts/reference_lmi.py
                  (cvxopt.solvers.sdp, its tolerance ladder);
-  * CSDP, SDPA   Debian's `csdp` and `sdpa` on `helisynth export P --format sdpa --no-radius`
+  * CSDP, SDPA   Debian's `csdp` (perturbobj=0, otherwise its defaults) and `sdpa` (defaults,
+                 one thread) on `helisynth export P --format sdpa --no-radius`
                  (the radius R = 1e9 is inactive at every optimum here, and reference_lmi.py
                  solves without it too).
 Prints t* of each, the largest disagreement with helisynth over the solvers that report
@@ -25,7 +26,9 @@ either.
 
 --paper-ratio K: instead, solve problems/aerospace2023.json K times alternately with helisynth
 (in-process solve time) and cvxopt (solvers.sdp time) and print both medians and their ratio,
-plus the whole helisynth process against the whole `reference_lmi.py solve` process.
+plus the whole helisynth process against the whole `reference_lmi.py solve` process, and CPU
+times (helisynth's whole process, from getrusage of the children, against cvxopt's
+solvers.sdp CPU time), which the machine's load distorts less than wall times.
 
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
                         [--paper-ratio K]
@@ -36,6 +39,7 @@ import itertools
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -123,9 +127,9 @@ def bundled_cases():
     return out
 
 
-def run(cmd):
+def run(cmd, cwd=None):
     start = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     return p, time.perf_counter() - start
 
 
@@ -138,15 +142,16 @@ def solve_helisynth(exe, path, tmp, extra=()):
 
 
 def solve_cvxopt(spec):
-    timer = {"solve": 0.0}
+    timer = {"solve": 0.0, "solve_cpu": 0.0}
     inner = ref.solvers.sdp
 
     def timed(*a, **k):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             return inner(*a, **k)
         finally:
             timer["solve"] += time.perf_counter() - start
+            timer["solve_cpu"] += time.process_time() - start_cpu
 
     ref.solvers.sdp = timed
     try:
@@ -155,14 +160,19 @@ def solve_cvxopt(spec):
         return {"ok": False, "error": repr(e)[:200]}
     finally:
         ref.solvers.sdp = inner
-    return {"ok": r["status"] == "optimal", "t": r["t_star"], "status": r["status"], "solve": timer["solve"]}
+    return {"ok": r["status"] == "optimal", "t": r["t_star"], "status": r["status"], "solve": timer["solve"],
+            "solve_cpu": timer["solve_cpu"]}
 
 
 def solve_csdp(datfile, tmp):
     sol = os.path.join(tmp, "csdp.sol")
     if os.path.exists(sol):
         os.remove(sol)
-    p, wall = run(["csdp", datfile, sol])
+    # CSDP reads ./param.csdp. By default it perturbs the objective (perturbobj=1) for
+    # robustness, which moves t* by up to ~1e-6 on these problems; solve the program as given.
+    with open(os.path.join(tmp, "param.csdp"), "w") as fh:
+        fh.write("perturbobj=0\n")
+    p, wall = run(["csdp", datfile, sol], cwd=tmp)
     if not os.path.exists(sol):
         return {"ok": False, "error": p.stdout.strip()[-200:], "process": wall}
     # The solution file's first line is y = (x, t) in full precision (the log prints 8 digits).
@@ -176,7 +186,7 @@ def solve_sdpa(datfile, tmp):
     out = os.path.join(tmp, "sdpa.out")
     if os.path.exists(out):
         os.remove(out)
-    p, wall = run(["sdpa", "-ds", datfile, "-o", out])
+    p, wall = run(["sdpa", "-ds", datfile, "-o", out, "-numThreads", "1"])
     text = open(out).read() if os.path.exists(out) else p.stdout
     m = re.search(r"objValPrimal\s*=\s*(\S+)", text)
     phase = re.search(r"phase\.value\s*=\s*(\S+)", text)
@@ -190,11 +200,15 @@ def paper_ratio(args):
     path = os.path.join(ROOT, "problems", "aerospace2023.json")
     with open(path) as fh:
         spec = problem_to_spec(json.load(fh))
-    h_solve, c_solve, h_proc, c_proc = [], [], [], []
+    h_solve, c_solve, h_proc, c_proc, h_cpu, c_cpu = [], [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.paper_ratio):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             h = solve_helisynth(args.helisynth, path, tmp)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            h_cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
             c = solve_cvxopt(spec)
+            c_cpu.append(c["solve_cpu"])
             _, c_wall = run([sys.executable, os.path.join(ROOT, "scripts", "reference_lmi.py"), "solve",
                              "--n", "4", "--M1", "0.2", "--M2", "0.3"])
             h_solve.append(h["solve"])
@@ -206,7 +220,9 @@ def paper_ratio(args):
            "helisynth_solve_ms": 1e3 * med(h_solve), "cvxopt_solve_ms": 1e3 * med(c_solve),
            "solve_ratio": med(c_solve) / med(h_solve),
            "helisynth_process_ms": 1e3 * med(h_proc), "python_process_ms": 1e3 * med(c_proc),
-           "process_ratio": med(c_proc) / med(h_proc)}
+           "process_ratio": med(c_proc) / med(h_proc),
+           "helisynth_process_cpu_ms": 1e3 * med(h_cpu), "cvxopt_solve_cpu_ms": 1e3 * med(c_cpu),
+           "cpu_ratio_cvxopt_solve_over_helisynth_process": med(c_cpu) / med(h_cpu)}
     print(json.dumps(out, indent=1))
     return 0
 
