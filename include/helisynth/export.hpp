@@ -9,7 +9,8 @@ namespace helisynth {
 struct SdpaOptions {
   // Add feasp's radius constraint |x|_2 <= R as the block [[R, x^T], [x, R I]] >= 0.
   // At the bundled problems' R = 1e9 it is inactive at the optimum and only hurts the
-  // other solvers' scaling, so it can be left out.
+  // other solvers' scaling (CSDP solves the paper's problem with it; SDPA 7.3 with default
+  // parameters stops with phase noINFO), so it can be left out.
   bool radius_block = true;
 };
 
