@@ -4,7 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -152,6 +158,34 @@ TEST(Reduce, OnlyTheExactBuilderOutputIsReduced) {
   EXPECT_FALSE(detail::is_reducible(lmi));
   p.channels = 1;
   EXPECT_FALSE(detail::is_reducible(build_lmi(p)));
+}
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// synth with and without --no-reduce: both certificates pass `helisynth verify` and carry the
+// same t* (to the gap tolerance), for the paper's problem (infeasible) and the default one.
+TEST(ReduceCli, SynthWithAndWithoutReductionVerify) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("helisynth-reduce-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  for (const auto& [name, code] : {std::pair<std::string, int>{"aerospace2023", 1}, {"default", 0}}) {
+    const std::string problem = std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + name + ".json";
+    double t[2];
+    for (int full = 0; full < 2; ++full) {
+      const fs::path cert = dir / (name + std::to_string(full) + ".cert.json");
+      EXPECT_EQ(run("synth " + problem + " -q --no-replay -o " + cert.string() + (full ? " --no-reduce" : "")), code)
+          << name;
+      EXPECT_EQ(run("verify " + cert.string() + " --no-replay"), 0) << name << (full ? " (full)" : " (reduced)");
+      std::ifstream in(cert);
+      t[full] = json::parse(in).at("t").get<double>();
+    }
+    EXPECT_NEAR(t[0], t[1], 1e-6) << name;
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace
