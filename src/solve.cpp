@@ -82,7 +82,41 @@ Eigen::VectorXd initial_point(const Lmi& lmi) {
   Eigen::VectorXd w = Eigen::VectorXd::Ones(x.size());
   if (!lmi.norm_weight.empty()) w = Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), x.size());
   const double norm = (w.cwiseSqrt().cwiseProduct(x) / R).norm();  // |x|_w / R without forming R^2
-  if (norm >= 0.5) x *= 0.5 / norm;
+  if (norm < 0.5) return x;
+  x *= 0.5 / norm;
+  // Pulling in can push a free eps below its lower bound. Then start from the point of the
+  // bound box nearest the origin (every other variable 0), moved into the box's interior and
+  // kept inside the radius: the 1 x 1 hard blocks F0 + c x_j <= 0 bound x_j by -F0 / c.
+  Eigen::VectorXd lo = Eigen::VectorXd::Constant(x.size(), -std::numeric_limits<double>::infinity());
+  Eigen::VectorXd hi = Eigen::VectorXd::Constant(x.size(), std::numeric_limits<double>::infinity());
+  for (const auto& b : lmi.blocks) {
+    if (b.relaxed || b.size != 1) continue;
+    for (std::size_t j = 0; j < b.F.size(); ++j) {
+      if (b.F[j].size() != 1) continue;
+      const double c = b.F[j][0].value;
+      const auto jj = static_cast<Eigen::Index>(j);
+      if (c < 0.0) lo[jj] = std::max(lo[jj], -b.F0(0, 0) / c);
+      if (c > 0.0) hi[jj] = std::min(hi[jj], -b.F0(0, 0) / c);
+    }
+  }
+  if (((x.array() > lo.array()) && (x.array() < hi.array())).all()) return x;
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(x.size());  // nearest point of the box to 0
+  for (Eigen::Index j = 0; j < x.size(); ++j) m[j] = std::min(std::max(0.0, lo[j]), hi[j]);
+  const double q = (w.cwiseSqrt().cwiseProduct(m) / R).norm();
+  if (!(q < 1.0)) return x;  // no box point inside the radius (empty_domain_witness's case)
+  // Scale m out by c = (1 + 1/q) / 2 > 1 (halfway to the radius), capped at the box's
+  // midpoint; a bound at exactly 0 gets a step into the box of a fraction of the free room.
+  const double c = q > 0.0 ? 0.5 * (1.0 + 1.0 / q) : 1.0;
+  const double room = 0.25 * (1.0 - q) * R / std::sqrt(static_cast<double>(x.size()));
+  for (Eigen::Index j = 0; j < x.size(); ++j) {
+    const double mid = 0.5 * (lo[j] + hi[j]);  // infinite or NaN for a one-sided box
+    double v = m[j] * c;
+    if (m[j] == 0.0 && lo[j] == 0.0) v = room / std::sqrt(w[j]);
+    if (m[j] == 0.0 && hi[j] == 0.0) v = -room / std::sqrt(w[j]);
+    if (v > 0.0 && std::isfinite(mid)) v = std::min(v, mid);  // stays below hi
+    if (v < 0.0 && std::isfinite(mid)) v = std::max(v, mid);  // stays above lo
+    x[j] = v;
+  }
   return x;
 }
 

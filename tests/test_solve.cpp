@@ -462,3 +462,26 @@ TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
   EXPECT_FALSE(rejected.info.warm_started);
   EXPECT_EQ(rejected.status, solve_lmi(lmi, Objective::Feasibility).status);
 }
+
+// A radius small enough that the usual start point, pulled inside it, breaks the free eps'
+// lower bounds (four eps >= 0.01 need |x| >= 0.02): the solve starts inside the bound box
+// instead and decides; the dual point proves infeasibility within R (rigorous check).
+TEST(SolveRadius, SmallRadiusWithFreeEpsIsDecided) {
+  LmiParams p = helicopter(0.01, 0.01, false);
+  for (std::size_t i = 2; i < 6; ++i) {
+    p.epsilon[i].free = true;
+    p.epsilon[i].min = 0.01;
+    p.epsilon[i].max = 1000.0;
+  }
+  for (double R : {0.03, 0.025}) {
+    p.radius = R;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+    ASSERT_EQ(r.status, SolveStatus::Infeasible) << "R = " << R << ": " << r.info.message;
+    std::vector<Eigen::MatrixXd> Z;
+    for (const auto& d : r.dual) Z.push_back(d.Z);
+    const DualProof proof = prove_infeasible(lmi, Z);
+    EXPECT_TRUE(proof.proven) << proof.detail;
+    EXPECT_GE(proof.radius, R);
+  }
+}
