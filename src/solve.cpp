@@ -1,13 +1,16 @@
 // Path-following on the log-det barrier (solve.hpp). Each centring step is handed to the
-// Newton engine; this file owns the barrier-weight schedule, the stopping rule and the
-// feasibility decision.
+// Newton engine; this file owns the barrier-weight schedule, the stopping rule, the
+// feasibility decision, and the way into and out of the n = 1 reduction (reduce.hpp) and the
+// scaled variables of a tiny radius.
 #include "helisynth/solve.hpp"
 
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
-#include <map>
 #include <limits>
+#include <map>
+#include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -62,6 +65,55 @@ std::vector<double> block_lambda_max(const Lmi& lmi, const Eigen::VectorXd& x) {
   return out;
 }
 
+// The box lo_j <= x_j <= hi_j that the 1 x 1 hard blocks F0 + c x_j <= 0 (a single variable)
+// put on the variables, with the block giving each finite bound; and the weighted norm ratio
+// of the box's point nearest the origin to the radius.
+struct BoundBox {
+  Eigen::VectorXd lo, hi;
+  std::vector<int> lo_block, hi_block;
+  Eigen::VectorXd nearest;  // the box point nearest the origin
+  double q = 0.0;           // |nearest|_w / R
+};
+
+Eigen::VectorXd norm_weights(const Lmi& lmi) {
+  const Eigen::Index nx = lmi.layout.count;
+  if (lmi.norm_weight.empty()) return Eigen::VectorXd::Ones(nx);
+  return Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), nx);
+}
+
+BoundBox bound_box(const Lmi& lmi) {
+  const Eigen::Index nx = lmi.layout.count;
+  BoundBox box;
+  box.lo = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
+  box.hi = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
+  box.lo_block.assign(static_cast<std::size_t>(nx), -1);
+  box.hi_block.assign(static_cast<std::size_t>(nx), -1);
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
+    const AffineBlock& b = lmi.blocks[k];
+    if (b.relaxed || b.size != 1) continue;
+    int var = -1;
+    for (std::size_t j = 0; j < b.F.size(); ++j) {
+      if (b.F[j].empty()) continue;
+      var = var == -1 && b.F[j].size() == 1 ? static_cast<int>(j) : -2;
+    }
+    if (var < 0) continue;
+    const double c = b.F[static_cast<std::size_t>(var)][0].value;
+    const double bound = -b.F0(0, 0) / c;
+    if (c < 0.0 && bound > box.lo[var]) {
+      box.lo[var] = bound;
+      box.lo_block[static_cast<std::size_t>(var)] = static_cast<int>(k);
+    }
+    if (c > 0.0 && bound < box.hi[var]) {
+      box.hi[var] = bound;
+      box.hi_block[static_cast<std::size_t>(var)] = static_cast<int>(k);
+    }
+  }
+  box.nearest = Eigen::VectorXd::Zero(nx);
+  for (Eigen::Index j = 0; j < nx; ++j) box.nearest[j] = std::min(std::max(0.0, box.lo[j]), box.hi[j]);
+  box.q = (norm_weights(lmi).cwiseSqrt().cwiseProduct(box.nearest) / lmi.params.radius).norm();
+  return box;
+}
+
 // A start point strictly inside every hard bound and the radius: P1 = (eps5 + 1) I,
 // P3 = (eps6 + 1) I, the rest 0, gamma = 1, free eps at the geometric mean of its bounds.
 Eigen::VectorXd initial_point(const Lmi& lmi) {
@@ -79,30 +131,19 @@ Eigen::VectorXd initial_point(const Lmi& lmi) {
   // Pull the point inside the radius if the problem's radius is tiny (in the norm of the
   // radius constraint, weighted for a reduced system).
   const double R = lmi.params.radius;
-  Eigen::VectorXd w = Eigen::VectorXd::Ones(x.size());
-  if (!lmi.norm_weight.empty()) w = Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), x.size());
+  const Eigen::VectorXd w = norm_weights(lmi);
   const double norm = (w.cwiseSqrt().cwiseProduct(x) / R).norm();  // |x|_w / R without forming R^2
   if (norm < 0.5) return x;
   x *= 0.5 / norm;
   // Pulling in can push a free eps below its lower bound. Then start from the point of the
   // bound box nearest the origin (every other variable 0), moved into the box's interior and
-  // kept inside the radius: the 1 x 1 hard blocks F0 + c x_j <= 0 bound x_j by -F0 / c.
-  Eigen::VectorXd lo = Eigen::VectorXd::Constant(x.size(), -std::numeric_limits<double>::infinity());
-  Eigen::VectorXd hi = Eigen::VectorXd::Constant(x.size(), std::numeric_limits<double>::infinity());
-  for (const auto& b : lmi.blocks) {
-    if (b.relaxed || b.size != 1) continue;
-    for (std::size_t j = 0; j < b.F.size(); ++j) {
-      if (b.F[j].size() != 1) continue;
-      const double c = b.F[j][0].value;
-      const auto jj = static_cast<Eigen::Index>(j);
-      if (c < 0.0) lo[jj] = std::max(lo[jj], -b.F0(0, 0) / c);
-      if (c > 0.0) hi[jj] = std::min(hi[jj], -b.F0(0, 0) / c);
-    }
-  }
+  // kept inside the radius.
+  const BoundBox box = bound_box(lmi);
+  const Eigen::VectorXd& lo = box.lo;
+  const Eigen::VectorXd& hi = box.hi;
   if (((x.array() > lo.array()) && (x.array() < hi.array())).all()) return x;
-  Eigen::VectorXd m = Eigen::VectorXd::Zero(x.size());  // nearest point of the box to 0
-  for (Eigen::Index j = 0; j < x.size(); ++j) m[j] = std::min(std::max(0.0, lo[j]), hi[j]);
-  const double q = (w.cwiseSqrt().cwiseProduct(m) / R).norm();
+  const Eigen::VectorXd& m = box.nearest;
+  const double q = box.q;
   if (!(q < 1.0)) return x;  // no box point inside the radius (empty_domain_witness's case)
   // Scale m out by c = (1 + 1/q) / 2 > 1 (halfway to the radius), capped at the box's
   // midpoint; a bound at exactly 0 gets a step into the box of a fraction of the free room.
@@ -490,25 +531,15 @@ Lmi scale_variables(const Lmi& lmi, double s) {
   return out;
 }
 
-// Index of the eps-min block of the free eps with the largest lower bound, when the hard
-// bounds min_i <= eps_i cannot hold inside |x|_2 < R (sum_i min_i^2 >= R^2), else -1.
+// When no point of the hard bounds' box lies strictly inside the radius (its point nearest
+// the origin has |m|_w >= R), the block bounding the variable with the largest |m_j|, else -1.
 int empty_domain_witness(const Lmi& lmi) {
-  double q2 = 0.0;
-  int best = -1;
-  double best_min = 0.0;
-  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
-    const AffineBlock& b = lmi.blocks[k];
-    // "eps<i>-min" is  min_i - eps_i <= 0:  F0 = min_i.
-    if (b.relaxed || b.name.size() < 4 || b.name.compare(b.name.size() - 4, 4, "-min") != 0) continue;
-    const double lo = b.F0(0, 0);
-    if (!(lo > 0.0)) continue;
-    q2 += (lo / lmi.params.radius) * (lo / lmi.params.radius);
-    if (lo > best_min) {
-      best_min = lo;
-      best = static_cast<int>(k);
-    }
-  }
-  return q2 >= 1.0 ? best : -1;
+  const BoundBox box = bound_box(lmi);
+  if (!(box.q >= 1.0)) return -1;
+  Eigen::Index j = 0;
+  box.nearest.cwiseAbs().maxCoeff(&j);
+  const std::size_t u = static_cast<std::size_t>(j);
+  return box.nearest[j] > 0.0 ? box.lo_block[u] : box.hi_block[u];
 }
 
 }  // namespace
@@ -522,9 +553,10 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
   SolveResult res;
   if (const int k = empty_domain_witness(lmi); k >= 0) {
     // No point of the radius ball meets the hard bounds, so feasp's program is empty
-    // (t* = +inf, reported as the largest double). Z = 1 on that eps_i-min block, 0 elsewhere:
-    // c0 = min_i > 0 and the only residual is -1 (on eps_i), so no x with |x|_inf < min_i is
-    // feasible; the verifier accepts it when min_i >= R.
+    // (t* = +inf, reported as the largest double). Z = 1 on the bounding block F0 + c x_j,
+    // 0 elsewhere: c0 = F0 > 0 and the only residual is c (on x_j), so no x with
+    // |x|_inf < F0 / |c| = |m_j| is feasible (for an eps, m_j = min_j); the verifier accepts
+    // it when that reaches R.
     res.objective = objective;
     res.status = SolveStatus::Infeasible;
     res.t = res.t_lower = std::numeric_limits<double>::max();
@@ -534,7 +566,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
     res.info.engine = detail::newton_engine_name();
     res.info.reason = SolveReason::Decided;
-    res.info.message = "the eps lower bounds cannot hold inside |x|_2 <= radius " + sci(lmi.params.radius) +
+    res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + sci(lmi.params.radius) +
                        ": feasp's program has no point";
   } else {
     const bool reduce = settings.reduce && detail::is_reducible(lmi);

@@ -485,3 +485,20 @@ TEST(SolveRadius, SmallRadiusWithFreeEpsIsDecided) {
     EXPECT_GE(proof.radius, R);
   }
 }
+
+// A hard bound x >= 2 with radius 1: feasp's program is empty, so the answer is infeasible
+// with Z = 1 on the bound (c0 = 2, residual -1: no x with |x|_inf < 2 is feasible).
+TEST(SolveRadius, HardBoundOutsideTheRadiusIsInfeasible) {
+  Lmi lmi = hand_lmi(1);
+  lmi.params.radius = 1.0;
+  lmi.blocks.push_back(block("x>=2", Eigen::MatrixXd::Constant(1, 1, 2.0), {Eigen::MatrixXd::Constant(1, 1, -1.0)},
+                             false));
+  lmi.blocks.push_back(block("D", Eigen::MatrixXd::Constant(1, 1, -1.0), {Eigen::MatrixXd::Constant(1, 1, 1.0)}));
+  const SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+  ASSERT_EQ(r.status, SolveStatus::Infeasible) << r.info.message;
+  std::vector<Eigen::MatrixXd> Z;
+  for (const auto& d : r.dual) Z.push_back(d.Z);
+  const DualProof proof = prove_infeasible(lmi, Z);
+  EXPECT_TRUE(proof.proven) << proof.detail;
+  EXPECT_NEAR(proof.radius, 2.0, 1e-12);
+}
