@@ -1,18 +1,22 @@
 // Path-following on the log-det barrier (solve.hpp). Each centring step is handed to the
-// Newton engine; this file owns the barrier-weight schedule, the stopping rule and the
-// feasibility decision.
+// Newton engine; this file owns the barrier-weight schedule, the stopping rule, the
+// feasibility decision, and the way into and out of the n = 1 reduction (reduce.hpp) and the
+// scaled variables of a tiny radius.
 #include "helisynth/solve.hpp"
 
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
-#include <map>
 #include <limits>
+#include <map>
+#include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
 #include "barrier.hpp"
 #include "format.hpp"
+#include "reduce.hpp"
 
 namespace helisynth {
 
@@ -26,6 +30,20 @@ const char* to_string(SolveStatus s) {
       return "inaccurate";
   }
   return "inaccurate";
+}
+
+const char* to_string(SolveReason r) {
+  switch (r) {
+    case SolveReason::Decided:
+      return "decided";
+    case SolveReason::IterationLimit:
+      return "iteration-limit";
+    case SolveReason::GapTooWide:
+      return "gap-too-wide";
+    case SolveReason::NumericalFailure:
+      return "numerical-failure";
+  }
+  return "numerical-failure";
 }
 
 namespace {
@@ -47,6 +65,55 @@ std::vector<double> block_lambda_max(const Lmi& lmi, const Eigen::VectorXd& x) {
   return out;
 }
 
+// The box lo_j <= x_j <= hi_j that the 1 x 1 hard blocks F0 + c x_j <= 0 (a single variable)
+// put on the variables, with the block giving each finite bound; and the weighted norm ratio
+// of the box's point nearest the origin to the radius.
+struct BoundBox {
+  Eigen::VectorXd lo, hi;
+  std::vector<int> lo_block, hi_block;
+  Eigen::VectorXd nearest;  // the box point nearest the origin
+  double q = 0.0;           // |nearest|_w / R
+};
+
+Eigen::VectorXd norm_weights(const Lmi& lmi) {
+  const Eigen::Index nx = lmi.layout.count;
+  if (lmi.norm_weight.empty()) return Eigen::VectorXd::Ones(nx);
+  return Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), nx);
+}
+
+BoundBox bound_box(const Lmi& lmi) {
+  const Eigen::Index nx = lmi.layout.count;
+  BoundBox box;
+  box.lo = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
+  box.hi = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
+  box.lo_block.assign(static_cast<std::size_t>(nx), -1);
+  box.hi_block.assign(static_cast<std::size_t>(nx), -1);
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
+    const AffineBlock& b = lmi.blocks[k];
+    if (b.relaxed || b.size != 1) continue;
+    int var = -1;
+    for (std::size_t j = 0; j < b.F.size(); ++j) {
+      if (b.F[j].empty()) continue;
+      var = var == -1 && b.F[j].size() == 1 ? static_cast<int>(j) : -2;
+    }
+    if (var < 0) continue;
+    const double c = b.F[static_cast<std::size_t>(var)][0].value;
+    const double bound = -b.F0(0, 0) / c;
+    if (c < 0.0 && bound > box.lo[var]) {
+      box.lo[var] = bound;
+      box.lo_block[static_cast<std::size_t>(var)] = static_cast<int>(k);
+    }
+    if (c > 0.0 && bound < box.hi[var]) {
+      box.hi[var] = bound;
+      box.hi_block[static_cast<std::size_t>(var)] = static_cast<int>(k);
+    }
+  }
+  box.nearest = Eigen::VectorXd::Zero(nx);
+  for (Eigen::Index j = 0; j < nx; ++j) box.nearest[j] = std::min(std::max(0.0, box.lo[j]), box.hi[j]);
+  box.q = (norm_weights(lmi).cwiseSqrt().cwiseProduct(box.nearest) / lmi.params.radius).norm();
+  return box;
+}
+
 // A start point strictly inside every hard bound and the radius: P1 = (eps5 + 1) I,
 // P3 = (eps6 + 1) I, the rest 0, gamma = 1, free eps at the geometric mean of its bounds.
 Eigen::VectorXd initial_point(const Lmi& lmi) {
@@ -61,9 +128,36 @@ Eigen::VectorXd initial_point(const Lmi& lmi) {
   d.P2 = d.X = d.Y = Eigen::MatrixXd::Zero(n, n);
   d.gamma = 1.0;
   Eigen::VectorXd x = pack(lmi, d);
-  // Pull the point inside the radius if the problem's radius is tiny.
+  // Pull the point inside the radius if the problem's radius is tiny (in the norm of the
+  // radius constraint, weighted for a reduced system).
   const double R = lmi.params.radius;
-  if (x.norm() >= 0.5 * R) x *= 0.5 * R / x.norm();
+  const Eigen::VectorXd w = norm_weights(lmi);
+  const double norm = (w.cwiseSqrt().cwiseProduct(x) / R).norm();  // |x|_w / R without forming R^2
+  if (norm < 0.5) return x;
+  x *= 0.5 / norm;
+  // Pulling in can push a free eps below its lower bound. Then start from the point of the
+  // bound box nearest the origin (every other variable 0), moved into the box's interior and
+  // kept inside the radius.
+  const BoundBox box = bound_box(lmi);
+  const Eigen::VectorXd& lo = box.lo;
+  const Eigen::VectorXd& hi = box.hi;
+  if (((x.array() > lo.array()) && (x.array() < hi.array())).all()) return x;
+  const Eigen::VectorXd& m = box.nearest;
+  const double q = box.q;
+  if (!(q < 1.0)) return x;  // no box point inside the radius (empty_domain_witness's case)
+  // Scale m out by c = (1 + 1/q) / 2 > 1 (halfway to the radius), capped at the box's
+  // midpoint; a bound at exactly 0 gets a step into the box of a fraction of the free room.
+  const double c = q > 0.0 ? 0.5 * (1.0 + 1.0 / q) : 1.0;
+  const double room = 0.25 * (1.0 - q) * R / std::sqrt(static_cast<double>(x.size()));
+  for (Eigen::Index j = 0; j < x.size(); ++j) {
+    const double mid = 0.5 * (lo[j] + hi[j]);  // infinite or NaN for a one-sided box
+    double v = m[j] * c;
+    if (m[j] == 0.0 && lo[j] == 0.0) v = room / std::sqrt(w[j]);
+    if (m[j] == 0.0 && hi[j] == 0.0) v = -room / std::sqrt(w[j]);
+    if (v > 0.0 && std::isfinite(mid)) v = std::min(v, mid);  // stays below hi
+    if (v < 0.0 && std::isfinite(mid)) v = std::max(v, mid);  // stays above lo
+    x[j] = v;
+  }
   return x;
 }
 
@@ -77,6 +171,11 @@ double newton_decrement(BarrierFunction& f, const Eigen::VectorXd& z) {
   return std::sqrt(std::max(0.0, l2));
 }
 
+// Newton iterations a loose centring may take before the path retreats (see follow_path),
+// and how often it may retreat: each retreat takes the square root of the mu step.
+constexpr int kLooseNewtonCap = 30;
+constexpr int kMaxRetreats = 6;
+
 struct PathOutcome {
   Eigen::VectorXd z;
   double mu = 0.0;
@@ -85,6 +184,7 @@ struct PathOutcome {
   int outer = 0;
   int newton = 0;
   bool ok = true;
+  SolveReason failure = SolveReason::Decided;  // when !ok
   std::string message;
   std::vector<std::pair<double, Eigen::VectorXd>> centres;  // (mu, z) of every centring step
 };
@@ -127,8 +227,9 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
 // Intermediate centres are loose (a Newton decrement well below 1 is all path-following
 // needs); the last one is polished to newton_tol, because the gap bound and the dual point
 // are only as good as its centring.
+// mu_start > 0 resumes the path at that weight (a warm start) instead of the most central one.
 PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMode mode, double margin,
-                        Eigen::VectorXd z0, const SolverSettings& s) {
+                        Eigen::VectorXd z0, const SolverSettings& s, double mu_start = 0.0) {
   PathOutcome out;
   detail::NewtonSettings loose;
   loose.max_iterations = s.max_newton;
@@ -146,8 +247,21 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   tight.acceptable_tol = std::max(1e-5, 1e3 * tight.tol);
   tight.acceptable_iter = 2;
   double mu = s.mu_init;
-  if (mode != BarrierMode::Centre) mu = most_central_mu(lmi, mode, margin, z0, s.mu_init);
+  if (mu_start > 0.0) {
+    mu = mu_start;
+  } else if (mode != BarrierMode::Centre) {
+    mu = most_central_mu(lmi, mode, margin, z0, s.mu_init);
+  }
   out.z = std::move(z0);
+  // A long step in mu can leave the iterate many Dikin-ellipsoid radii from the new centre
+  // (e.g. when a free eps must travel to its far bound), where Newton crawls about one radius
+  // per iteration. A loose centring is therefore capped, and when it fails the path retreats
+  // to the last centre with a shorter step sigma <- sqrt(sigma).
+  loose.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
+  double sigma = s.mu_factor;
+  Eigen::VectorXd centre;
+  double centre_mu = 0.0;
+  int retreats = 0;
   for (int k = 0; k < s.max_outer; ++k) {
     BarrierFunction f(lmi, mode, mu, margin, lmi.params.radius);
     const double scale_now =
@@ -160,18 +274,29 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     out.outer = k + 1;
     out.mu = mu;
     out.gap = f.barrier_degree() * mu;
-    if (!f.evaluate(r.z.data())) {
+    const bool inside = f.evaluate(r.z.data());
+    // The decrement costs a Hessian and a factorisation: measure it where it decides
+    // something (the last centre, or a centring that Ipopt did not call converged).
+    if (inside && (last || !r.converged)) out.decrement = newton_decrement(f, r.z);
+    const bool stalled = !inside || (!r.converged && out.decrement > 0.5);
+    if (stalled && centre.size() > 0 && retreats < kMaxRetreats && mode != BarrierMode::Centre) {
+      sigma = std::sqrt(sigma);
+      mu = centre_mu * sigma;
+      out.z = centre;
+      ++retreats;
+      continue;
+    }
+    if (!inside) {
       out.ok = false;
+      out.failure = SolveReason::NumericalFailure;
       out.message = "centring left the domain: " + r.message;
       return out;
     }
     out.z = r.z;
     out.centres.emplace_back(mu, out.z);
-    // The decrement costs a Hessian and a factorisation: measure it where it decides
-    // something (the last centre, or a centring that Ipopt did not call converged).
-    if (last || !r.converged) out.decrement = newton_decrement(f, out.z);
     if (!r.converged && out.decrement > 0.5) {
       out.ok = false;
+      out.failure = r.iteration_limit ? SolveReason::IterationLimit : SolveReason::NumericalFailure;
       out.message = "centring did not converge: " + r.message;
       return out;
     }
@@ -180,11 +305,16 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
                                                 : "duality gap " + sci(out.gap) + " reached";
       return out;
     }
-    BarrierFunction next(lmi, mode, mu * s.mu_factor, margin, lmi.params.radius);
-    out.z = predict(f, out.z, f.linear_objective(), s.mu_factor, next);
-    mu *= s.mu_factor;
+    centre = out.z;
+    centre_mu = mu;
+    // After a success, lengthen the step again (back towards mu_factor).
+    sigma = std::max(s.mu_factor, sigma * sigma);
+    BarrierFunction next(lmi, mode, mu * sigma, margin, lmi.params.radius);
+    out.z = predict(f, out.z, f.linear_objective(), sigma, next);
+    mu *= sigma;
   }
   out.ok = false;
+  out.failure = SolveReason::IterationLimit;
   out.message = "centring-step limit reached before the duality gap";
   return out;
 }
@@ -195,7 +325,7 @@ std::vector<DualBlock> dual_at(const Lmi& lmi, BarrierFunction& f, const Eigen::
   if (!f.evaluate(z.data())) return out;
   const std::vector<Eigen::MatrixXd> W = f.inverses();
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
-    const Eigen::MatrixXd Z = f.mu() * W[k];
+    const Eigen::MatrixXd Z = (f.mu() * f.block_weight(k)) * W[k];
     out.push_back({lmi.blocks[k].name, 0.5 * (Z + Z.transpose())});
   }
   return out;
@@ -288,26 +418,53 @@ std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lm
   return best;
 }
 
-}  // namespace
+// z = (x, t) with t = lambda_max of the relaxed blocks at x + shift.
+Eigen::VectorXd lift_t(const Lmi& lmi, const Eigen::VectorXd& x, double shift) {
+  Eigen::VectorXd z(x.size() + 1);
+  z.head(x.size()) = x;
+  double lmax = -std::numeric_limits<double>::infinity();
+  const std::vector<double> l = block_lambda_max(lmi, x);
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
+    if (lmi.blocks[k].relaxed) lmax = std::max(lmax, l[k]);
+  z[x.size()] = lmax + shift;
+  return z;
+}
 
-SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
-  const auto start = std::chrono::steady_clock::now();
+// The phase-1 start of a warm start (x in this system's variables), or empty when it is not
+// strictly inside the hard bounds and the radius.
+Eigen::VectorXd warm_point(const Lmi& lmi, const WarmStart& w) {
+  if (w.x.size() != lmi.layout.count || !w.x.allFinite() || !(w.mu > 0.0)) return {};
+  BarrierFunction probe(lmi, BarrierMode::Feasibility, w.mu, 0.0, lmi.params.radius);
+  const Eigen::VectorXd z = lift_t(lmi, w.x, std::sqrt(probe.barrier_degree()) * w.mu);
+  if (!probe.evaluate(z.data())) return {};
+  return z;
+}
+
+// The solve proper, on whatever system it is given (full, or a weighted reduction).
+SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettings& settings,
+                         const WarmStart* warm = nullptr) {
   SolveResult res;
   res.objective = objective;
   res.info.engine = detail::newton_engine_name();
 
   // Phase 1, feasp: minimise t over (x, t).
-  const Eigen::VectorXd x0 = initial_point(lmi);
-  Eigen::VectorXd z0(x0.size() + 1);
-  z0.head(x0.size()) = x0;
-  double lmax = -std::numeric_limits<double>::infinity();
-  const std::vector<double> l0 = block_lambda_max(lmi, x0);
-  for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
-    if (lmi.blocks[k].relaxed) lmax = std::max(lmax, l0[k]);
-  z0[x0.size()] = lmax + 1.0;
+  Eigen::VectorXd z0 = warm ? warm_point(lmi, *warm) : Eigen::VectorXd();
+  res.info.warm_started = z0.size() > 0;
+  const double mu_start = res.info.warm_started ? warm->mu : 0.0;
+  if (!res.info.warm_started) z0 = lift_t(lmi, initial_point(lmi), 1.0);
 
   detail::NewtonEngine engine(settings.verbose);
-  PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings);
+  PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
+  if (res.info.warm_started && !p1.ok) {
+    // A start too far from the new centre at that mu: the cold start decides (and the
+    // iterations of both count).
+    const int spent = p1.newton;
+    const int outer = p1.outer;
+    p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, lift_t(lmi, initial_point(lmi), 1.0), settings);
+    p1.newton += spent;
+    p1.outer += outer;
+    res.info.warm_started = false;
+  }
   const int nx = lmi.layout.count;
   res.x = p1.z.head(nx);
   res.t = p1.z[nx];
@@ -321,11 +478,14 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
 
   if (res.t < 0.0) {
     res.status = SolveStatus::Feasible;
+    res.info.reason = SolveReason::Decided;
   } else if (res.t_lower > 0.0 && p1.ok) {
     res.status = SolveStatus::Infeasible;
+    res.info.reason = SolveReason::Decided;
     res.dual = infeasibility_dual(engine, lmi, p1, settings);
   } else {
     res.status = SolveStatus::Inaccurate;
+    res.info.reason = p1.ok ? SolveReason::GapTooWide : p1.failure;
     if (p1.ok) res.info.message = "t* is within the duality gap of 0: feasibility undecided";
   }
 
@@ -347,16 +507,104 @@ SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings&
         res.x = p2.z;
       } else {
         res.status = SolveStatus::Inaccurate;
+        res.info.reason = p2.failure;
       }
     } else {
       res.info.message = "margin " + sci(margin) + " exceeds the feasibility margin -t* = " +
                          sci(-res.t) + "; returned the feasp point";
     }
   }
-  res.lambda_max = block_lambda_max(lmi, res.x);
+  return res;
+}
+
+// The same system in u = x / s: F_ki -> s F_ki, radius R / s. The barrier keeps its radius
+// term as x / R, which covers R up to the largest double, but its Hessian holds R^-2, which
+// overflows for R below about 1e-154; in u the radius is 1 and nothing over- or underflows.
+// A dual point is the same matrices Z_k in both variables (c0 and positivity do not depend on
+// the scaling; residuals scale by s, and the verifier recomputes them from the original data).
+Lmi scale_variables(const Lmi& lmi, double s) {
+  Lmi out = lmi;
+  out.params.radius = lmi.params.radius / s;
+  for (auto& b : out.blocks)
+    for (auto& F : b.F)
+      for (auto& e : F) e.value *= s;
+  return out;
+}
+
+// When no point of the hard bounds' box lies strictly inside the radius (its point nearest
+// the origin has |m|_w >= R), the block bounding the variable with the largest |m_j|, else -1.
+int empty_domain_witness(const Lmi& lmi) {
+  const BoundBox box = bound_box(lmi);
+  if (!(box.q >= 1.0)) return -1;
+  Eigen::Index j = 0;
+  box.nearest.cwiseAbs().maxCoeff(&j);
+  const std::size_t u = static_cast<std::size_t>(j);
+  return box.nearest[j] > 0.0 ? box.lo_block[u] : box.hi_block[u];
+}
+
+}  // namespace
+
+namespace {
+
+// Reduction (when it applies), variable scaling (tiny radius), solve, and the way back.
+SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSettings& settings,
+                           const WarmStart* warm) {
+  const auto start = std::chrono::steady_clock::now();
+  SolveResult res;
+  if (const int k = empty_domain_witness(lmi); k >= 0) {
+    // No point of the radius ball meets the hard bounds, so feasp's program is empty
+    // (t* = +inf, reported as the largest double). Z = 1 on the bounding block F0 + c x_j,
+    // 0 elsewhere: c0 = F0 > 0 and the only residual is c (on x_j), so no x with
+    // |x|_inf < F0 / |c| = |m_j| is feasible (for an eps, m_j = min_j); the verifier accepts
+    // it when that reaches R.
+    res.objective = objective;
+    res.status = SolveStatus::Infeasible;
+    res.t = res.t_lower = std::numeric_limits<double>::max();
+    res.x = Eigen::VectorXd::Zero(lmi.layout.count);
+    for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
+      res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
+    res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
+    res.info.engine = detail::newton_engine_name();
+    res.info.reason = SolveReason::Decided;
+    res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + sci(lmi.params.radius) +
+                       ": feasp's program has no point";
+  } else {
+    const bool reduce = settings.reduce && detail::is_reducible(lmi);
+    const Lmi reduced = reduce ? detail::reduce_lmi(lmi) : Lmi{};
+    const Lmi& system = reduce ? reduced : lmi;
+    const double s = std::min(1.0, lmi.params.radius);
+    // The warm start in the variables of the system actually solved.
+    WarmStart w;
+    if (warm) {
+      w = *warm;
+      if (reduce && w.x.size() == lmi.layout.count) w.x = detail::reduce_point(lmi, reduced, w.x);
+      w.x /= s;
+    }
+    const WarmStart* wp = warm ? &w : nullptr;
+    res = s < 1.0 ? solve_system(scale_variables(system, s), objective, settings, wp)
+                  : solve_system(system, objective, settings, wp);
+    res.x *= s;
+    if (reduce) {
+      res.x = detail::lift_primal(lmi, reduced, res.x);
+      res.dual = detail::lift_dual(lmi, reduced, res.dual);
+      res.info.reduced = true;
+      res.info.message += " (n = 1 symmetry reduction, lifted to n = " + std::to_string(lmi.layout.n) + ")";
+    }
+  }
   res.gamma = res.x[lmi.layout.gamma];
+  res.lambda_max = block_lambda_max(lmi, res.x);
   res.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
+}
+
+}  // namespace
+
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+  return solve_lmi_from(lmi, objective, settings, nullptr);
+}
+
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start) {
+  return solve_lmi_from(lmi, objective, settings, &start);
 }
 
 }  // namespace helisynth

@@ -2,11 +2,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 
 #include "barrier.hpp"
+#include "reduce.hpp"
 #include "helisynth/solve.hpp"
+#include "helisynth/verify.hpp"
 
 using namespace helisynth;
 
@@ -175,7 +182,9 @@ TEST(SolveHelicopter, TStarIndependentOfChannelCount) {
   p.channels = 1;
   const double t1 = solve_lmi(build_lmi(p), Objective::Feasibility).t;
   p.channels = 3;
-  const double t3 = solve_lmi(build_lmi(p), Objective::Feasibility).t;
+  SolverSettings full;  // the full 30 x 30 system, not its n = 1 reduction
+  full.reduce = false;
+  const double t3 = solve_lmi(build_lmi(p), Objective::Feasibility, full).t;
   EXPECT_NEAR(t1, t3, 1e-7);
 }
 
@@ -244,6 +253,65 @@ TEST(Barrier, DerivativesMatchFiniteDifferences) {
   }
 }
 
+// The weighted barrier of the n = 1 reduction (block weights n, norm weights n on the
+// matrix variables) against central differences, at a small radius where the radius term
+// matters, and against the full n = 3 barrier at the lifted point: same value up to the
+// dropped constant 2 log R, and gradients related by the lift (src/reduce.hpp).
+TEST(Barrier, WeightedReductionDerivativesMatchFiniteDifferences) {
+  LmiParams p = helicopter(0.2, 0.3, true);
+  p.channels = 3;
+  p.radius = 40.0;
+  const Lmi full = build_lmi(p);
+  const Lmi red = detail::reduce_lmi(full);
+  Decision d;
+  d.P1 = Eigen::MatrixXd::Constant(1, 1, 3.0);
+  d.P3 = Eigen::MatrixXd::Constant(1, 1, 2.0);
+  d.P2 = Eigen::MatrixXd::Constant(1, 1, 0.1);
+  d.X = Eigen::MatrixXd::Constant(1, 1, 0.4);
+  d.Y = Eigen::MatrixXd::Constant(1, 1, 0.2);
+  d.gamma = 0.5;
+  d.epsilon = {1.0, 1.0, 0.5, 3.0, 1.5, 0.8};
+  Eigen::VectorXd x1 = pack(red, d);
+  double top = -1e300;
+  for (const auto& b : red.blocks)
+    if (b.relaxed) top = std::max(top, lambda_max(b.evaluate(x1)));
+  Eigen::VectorXd z(x1.size() + 1);
+  z << x1, top + 1.0;
+  detail::BarrierFunction f(red, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
+  ASSERT_TRUE(f.evaluate(z.data()));
+  const Eigen::VectorXd g = f.gradient();
+  const Eigen::MatrixXd H = f.hessian();
+  const double f0 = f.value();
+  const double h = 1e-6;
+  for (int i = 0; i < z.size(); ++i) {
+    Eigen::VectorXd zp = z, zm = z;
+    zp[i] += h;
+    zm[i] -= h;
+    ASSERT_TRUE(f.evaluate(zp.data()));
+    const double fp = f.value();
+    const Eigen::VectorXd gp = f.gradient();
+    ASSERT_TRUE(f.evaluate(zm.data()));
+    const double fm = f.value();
+    const Eigen::VectorXd gm = f.gradient();
+    EXPECT_NEAR(g[i], (fp - fm) / (2 * h), 1e-6 * std::max(1.0, std::abs(g[i]))) << "gradient " << i;
+    const Eigen::VectorXd col = (gp - gm) / (2 * h);
+    for (int j = 0; j < z.size(); ++j)
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
+  }
+  // The full barrier at the lifted point: phi_full = phi_reduced (the constant 2 log R is
+  // dropped in both), and d phi_full / d V[a,a] = d phi_reduced / d v / n.
+  Eigen::VectorXd zf(full.layout.count + 1);
+  zf << detail::lift_primal(full, red, x1), z[z.size() - 1];
+  detail::BarrierFunction ff(full, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
+  ASSERT_TRUE(ff.evaluate(zf.data()));
+  EXPECT_NEAR(ff.value(), f0, 1e-12 * std::abs(f0));
+  const Eigen::VectorXd gf = ff.gradient();
+  EXPECT_NEAR(gf[full.layout.X], g[red.layout.X] / 3.0, 1e-12);           // X[0,0]
+  EXPECT_NEAR(gf[full.layout.X + 4], g[red.layout.X] / 3.0, 1e-12);       // X[1,1]
+  EXPECT_NEAR(gf[full.layout.gamma], g[red.layout.gamma], 1e-12);
+  EXPECT_NEAR(gf[gf.size() - 1], g[g.size() - 1], 1e-12);                  // t
+}
+
 TEST(Barrier, OutsideTheDomainIsAnEvaluationError) {
   Lmi lmi = build_lmi(helicopter(0.2, 0.3, false));
   detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, 1.0, 0.0, 1e9);
@@ -271,4 +339,166 @@ TEST(SolveHelicopter, NoEpsilonRescuesM2OfAQuarterOrMore) {
   LmiParams p = helicopter(1e-3, 0.01, true);
   p.channels = 1;
   EXPECT_EQ(solve_lmi(build_lmi(p), Objective::Feasibility).status, SolveStatus::Feasible);
+}
+
+// Ipopt's Initialize() reads ./ipopt.opt: a file in the current folder must not change the
+// solve. The hostile file caps Ipopt at one iteration with a loose tolerance and asks for a
+// linear solver this build lacks; any of those would change the result or fail the solve.
+TEST(SolveIsolation, OptionFileInCurrentFolderIsIgnored) {
+  namespace fs = std::filesystem;
+  const Lmi lmi = build_lmi(helicopter(0.2, 0.3, false));
+  const SolveResult clean = solve_lmi(lmi, Objective::Feasibility);
+  const fs::path home = fs::current_path();
+  const fs::path dir = fs::temp_directory_path() / ("helisynth-ipopt-opt-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream opt(dir / "ipopt.opt");
+    opt << "max_iter 1\ntol 0.5\nacceptable_tol 0.5\nlinear_solver ma57\nprint_level 12\n";
+  }
+  fs::current_path(dir);
+  const SolveResult hostile = solve_lmi(lmi, Objective::Feasibility);
+  fs::current_path(home);
+  fs::remove_all(dir);
+  EXPECT_EQ(hostile.status, clean.status) << hostile.info.message;
+  EXPECT_EQ(hostile.t, clean.t);  // bit-identical: same options, same iterates
+  EXPECT_EQ(hostile.info.newton_iterations, clean.info.newton_iterations);
+  EXPECT_EQ(hostile.x, clean.x);
+}
+
+// feasp's radius at the ends of the double range: R^2 over- or underflows, the solve must not.
+// R = 1e308 is inactive (t* as at R = 1e9, the reference radius). At R = 1e-300, x is 0 up
+// to rounding, so t* is the largest eigenvalue of the constant terms F_k0 of the relaxed
+// blocks (computed here by Eigen), and the dual point must prove infeasibility within R; with
+// free eps the lower bounds 0.01 cannot hold inside the ball at all.
+TEST(SolveRadius, ExtremeRadiiAreDecided) {
+  for (bool free_eps : {false, true}) {
+    LmiParams p = helicopter(0.2, 0.3, free_eps);
+    const double t_ref = solve_lmi(build_lmi(p), Objective::Feasibility).t;
+    p.radius = 1e308;
+    const SolveResult big = solve_lmi(build_lmi(p), Objective::Feasibility);
+    EXPECT_EQ(big.status, SolveStatus::Infeasible) << big.info.message;
+    EXPECT_NEAR(big.t, t_ref, 1e-6);
+
+    p.radius = 1e-300;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult tiny = solve_lmi(lmi, Objective::Feasibility);
+    ASSERT_EQ(tiny.status, SolveStatus::Infeasible) << tiny.info.message;
+    EXPECT_EQ(tiny.info.reason, SolveReason::Decided);
+    if (!free_eps) {
+      double t0 = -std::numeric_limits<double>::infinity();
+      for (const auto& b : lmi.blocks)
+        if (b.relaxed) t0 = std::max(t0, lambda_max(b.F0));
+      EXPECT_NEAR(tiny.t, t0, 1e-6);
+    }
+    std::vector<Eigen::MatrixXd> Z;
+    for (const auto& d : tiny.dual) Z.push_back(d.Z);
+    const DualProof proof = prove_infeasible(lmi, Z);
+    EXPECT_TRUE(proof.proven) << proof.detail;
+    EXPECT_GE(proof.radius, p.radius);
+  }
+}
+
+TEST(SolveReasonNames, EveryReasonHasItsName) {
+  EXPECT_STREQ(to_string(SolveReason::Decided), "decided");
+  EXPECT_STREQ(to_string(SolveReason::IterationLimit), "iteration-limit");
+  EXPECT_STREQ(to_string(SolveReason::GapTooWide), "gap-too-wide");
+  EXPECT_STREQ(to_string(SolveReason::NumericalFailure), "numerical-failure");
+}
+
+// An iteration limit the user set is reported as such, not as a numerical failure; a solve
+// stopped with t* near 0 inside the gap is "gap-too-wide".
+TEST(SolveReasonNames, UndecidedSolvesSayWhy) {
+  SolverSettings s;
+  s.max_outer = 2;
+  const SolveResult r = solve_lmi(build_lmi(helicopter(0.2, 0.3, false)), Objective::Feasibility, s);
+  EXPECT_EQ(r.status, SolveStatus::Inaccurate);
+  EXPECT_EQ(r.info.reason, SolveReason::IterationLimit) << r.info.message;
+  // diag(x, -x) <= t I has t* = 0 exactly (x = 0): never decidable by the sign of t.
+  Lmi lmi = hand_lmi(1);
+  Eigen::Matrix2d F0 = Eigen::Matrix2d::Zero(), F1;
+  F1 << 1, 0, 0, -1;
+  lmi.blocks.push_back(block("Z", F0, {F1}));
+  const SolveResult z = solve_lmi(lmi, Objective::Feasibility);
+  EXPECT_EQ(z.status, SolveStatus::Inaccurate);
+  EXPECT_EQ(z.info.reason, SolveReason::GapTooWide) << z.info.message;
+}
+
+// Warm starts (a sweep's neighbour): the verdict and t* are the cold start's, the dual still
+// proves infeasibility, and an unusable start is rejected rather than trusted.
+TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
+  LmiParams p = helicopter(0.01, 0.01, false);
+  for (std::size_t i = 2; i < 6; ++i) {
+    p.epsilon[i].free = true;
+    p.epsilon[i].min = 0.01;
+    p.epsilon[i].max = 1000.0;
+  }
+  const SolveResult neighbour = solve_lmi(build_lmi(p), Objective::Feasibility);
+  ASSERT_EQ(neighbour.status, SolveStatus::Feasible);
+  for (double M2 : {0.011, 0.05, 0.3}) {  // 0.3 >= 1/4: infeasible for every eps
+    p.M2 = M2;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult cold = solve_lmi(lmi, Objective::Feasibility);
+    for (double mu : {1e-2, 1e-4}) {
+      const SolveResult warm = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{neighbour.x, mu});
+      EXPECT_EQ(warm.status, cold.status) << "M2 = " << M2 << ", mu = " << mu << ": " << warm.info.message;
+      EXPECT_NEAR(warm.t, cold.t, 1e-7) << "M2 = " << M2 << ", mu = " << mu;
+      if (warm.status == SolveStatus::Infeasible) {
+        std::vector<Eigen::MatrixXd> Z;
+        for (const auto& d : warm.dual) Z.push_back(d.Z);
+        const DualProof proof = prove_infeasible(lmi, Z);
+        EXPECT_TRUE(proof.proven) << proof.detail;
+        EXPECT_GE(proof.radius, lmi.params.radius);
+      }
+    }
+  }
+  p.M2 = 0.0105;  // a close neighbour: the path from the warm start goes through
+  EXPECT_TRUE(solve_lmi(build_lmi(p), Objective::Feasibility, {}, WarmStart{neighbour.x, 1e-3}).info.warm_started);
+  const Lmi lmi = build_lmi(p);
+  const SolveResult wrong_size = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{Eigen::VectorXd::Zero(3), 1e-3});
+  EXPECT_FALSE(wrong_size.info.warm_started);
+  Eigen::VectorXd outside = neighbour.x;
+  outside[lmi.layout.eps[2]] = 2000.0;  // above eps3's max
+  const SolveResult rejected = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{outside, 1e-3});
+  EXPECT_FALSE(rejected.info.warm_started);
+  EXPECT_EQ(rejected.status, solve_lmi(lmi, Objective::Feasibility).status);
+}
+
+// A radius small enough that the usual start point, pulled inside it, breaks the free eps'
+// lower bounds (four eps >= 0.01 need |x| >= 0.02): the solve starts inside the bound box
+// instead and decides; the dual point proves infeasibility within R (rigorous check).
+TEST(SolveRadius, SmallRadiusWithFreeEpsIsDecided) {
+  LmiParams p = helicopter(0.01, 0.01, false);
+  for (std::size_t i = 2; i < 6; ++i) {
+    p.epsilon[i].free = true;
+    p.epsilon[i].min = 0.01;
+    p.epsilon[i].max = 1000.0;
+  }
+  for (double R : {0.03, 0.025}) {
+    p.radius = R;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+    ASSERT_EQ(r.status, SolveStatus::Infeasible) << "R = " << R << ": " << r.info.message;
+    std::vector<Eigen::MatrixXd> Z;
+    for (const auto& d : r.dual) Z.push_back(d.Z);
+    const DualProof proof = prove_infeasible(lmi, Z);
+    EXPECT_TRUE(proof.proven) << proof.detail;
+    EXPECT_GE(proof.radius, R);
+  }
+}
+
+// A hard bound x >= 2 with radius 1: feasp's program is empty, so the answer is infeasible
+// with Z = 1 on the bound (c0 = 2, residual -1: no x with |x|_inf < 2 is feasible).
+TEST(SolveRadius, HardBoundOutsideTheRadiusIsInfeasible) {
+  Lmi lmi = hand_lmi(1);
+  lmi.params.radius = 1.0;
+  lmi.blocks.push_back(block("x>=2", Eigen::MatrixXd::Constant(1, 1, 2.0), {Eigen::MatrixXd::Constant(1, 1, -1.0)},
+                             false));
+  lmi.blocks.push_back(block("D", Eigen::MatrixXd::Constant(1, 1, -1.0), {Eigen::MatrixXd::Constant(1, 1, 1.0)}));
+  const SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+  ASSERT_EQ(r.status, SolveStatus::Infeasible) << r.info.message;
+  std::vector<Eigen::MatrixXd> Z;
+  for (const auto& d : r.dual) Z.push_back(d.Z);
+  const DualProof proof = prove_infeasible(lmi, Z);
+  EXPECT_TRUE(proof.proven) << proof.detail;
+  EXPECT_NEAR(proof.radius, 2.0, 1e-12);
 }

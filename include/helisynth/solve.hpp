@@ -23,6 +23,16 @@ enum class SolveStatus {
 };
 const char* to_string(SolveStatus);
 
+/// Why a solve ended as it did; for Inaccurate, which of the three ways it stayed undecided.
+enum class SolveReason {
+  Decided,           // Feasible or Infeasible, with the objective solved when one was asked
+  IterationLimit,    // the centring-step limit or Ipopt's iteration limit was reached
+  GapTooWide,        // the path converged but |t*| is within the duality gap of 0
+  NumericalFailure,  // a centring step left the domain, stalled, or Ipopt failed
+};
+/// "decided", "iteration-limit", "gap-too-wide", "numerical-failure".
+const char* to_string(SolveReason);
+
 /// Every setting with its default, in one place.
 struct SolverSettings {
   double gap_tol = 1e-8;        // stop when m*mu <= gap_tol * max(1, |objective|)
@@ -32,6 +42,10 @@ struct SolverSettings {
   int max_newton = 200;         // Ipopt iterations per centring step
   double newton_tol = 1e-10;    // Ipopt 'tol' (gradient norm of the centring objective)
   bool verbose = false;         // Ipopt's own log on stderr
+  // Solve LMI (31) for n channels through its n = 1 reduction (the LMI is invariant under
+  // V -> Q^T V Q, see reduce.hpp) and lift primal and dual to n; only applies to an Lmi that
+  // is exactly build_lmi(lmi.params) with n >= 2. false: solve the full system.
+  bool reduce = true;
 };
 
 struct DualBlock {
@@ -48,6 +62,10 @@ struct SolveInfo {
   double seconds = 0.0;
   std::string engine;             // "Ipopt 3.x.y"
   std::string message;            // why it stopped
+  SolveReason reason = SolveReason::NumericalFailure;
+  bool reduced = false;           // solved as the n = 1 reduction and lifted
+  bool warm_started = false;      // phase 1 followed the path from a WarmStart (not rejected
+                                  // up front, nor abandoned for the cold start on failure)
 };
 
 struct SolveResult {
@@ -65,5 +83,18 @@ struct SolveResult {
 /// Solves `lmi` for `objective` (Feasibility first; MaxDecay and AnalyticCenter then start
 /// from its point). Never throws for solver outcomes.
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings = {});
+
+/// A start for a sequence of nearby problems (a sweep): a neighbour's solution x (layout of
+/// the Lmi being solved) and the barrier weight mu at which phase 1 resumes the path, larger
+/// than the neighbour's last mu so that the first centring absorbs the change of data. t
+/// starts at lambda_max(x) + sqrt(m) mu (at a centre, t - lambda_max lies between mu and m mu).
+/// Rejected, and the cold start used, when x has the wrong size, mu is not positive, or x
+/// violates a hard eps bound or the radius; abandoned for the cold start when the path from
+/// it fails. The verdict does not depend on the start.
+struct WarmStart {
+  Eigen::VectorXd x;
+  double mu = 1e-3;
+};
+SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start);
 
 }  // namespace helisynth
