@@ -91,6 +91,8 @@ json to_json(const Certificate& c) {
                  {"gap", c.solver.gap},
                  {"newton_decrement", c.solver.newton_decrement},
                  {"seconds", c.solver.seconds},
+                 {"reason", c.solver.reason},
+                 {"reduced", c.solver.reduced},
                  {"message", c.solver.message}};
   if (c.dual.empty()) {
     j["dual"] = nullptr;
@@ -160,6 +162,8 @@ Certificate certificate_from_json(const json& j) {
   optional_field(j, "/solver/newton_decrement", c.solver.newton_decrement);
   optional_field(j, "/solver/seconds", c.solver.seconds);
   optional_field(j, "/solver/message", c.solver.message);
+  optional_field(j, "/solver/reason", c.solver.reason);
+  optional_field(j, "/solver/reduced", c.solver.reduced);
 
   if (!j.at("dual").is_null()) {
     const json& db = j.at("dual").at("blocks");

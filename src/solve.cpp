@@ -15,36 +15,15 @@
 #include <Eigen/Eigenvalues>
 
 #include "barrier.hpp"
+#include "helisynth/json.hpp"
 #include "format.hpp"
 #include "reduce.hpp"
 
 namespace helisynth {
 
-const char* to_string(SolveStatus s) {
-  switch (s) {
-    case SolveStatus::Feasible:
-      return "feasible";
-    case SolveStatus::Infeasible:
-      return "infeasible";
-    case SolveStatus::Inaccurate:
-      return "inaccurate";
-  }
-  return "inaccurate";
-}
+const char* to_string(SolveStatus s) { return enum_name(s); }
 
-const char* to_string(SolveReason r) {
-  switch (r) {
-    case SolveReason::Decided:
-      return "decided";
-    case SolveReason::IterationLimit:
-      return "iteration-limit";
-    case SolveReason::GapTooWide:
-      return "gap-too-wide";
-    case SolveReason::NumericalFailure:
-      return "numerical-failure";
-  }
-  return "numerical-failure";
-}
+const char* to_string(SolveReason r) { return enum_name(r); }
 
 namespace {
 

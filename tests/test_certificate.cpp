@@ -96,6 +96,8 @@ void expect_same(const Certificate& a, const Certificate& b) {
   EXPECT_EQ(a.solver.mu, b.solver.mu);
   EXPECT_EQ(a.solver.gap, b.solver.gap);
   EXPECT_EQ(a.solver.newton_decrement, b.solver.newton_decrement);
+  EXPECT_EQ(a.solver.reason, b.solver.reason);
+  EXPECT_EQ(a.solver.reduced, b.solver.reduced);
   EXPECT_EQ(a.solver.seconds, b.solver.seconds);
   EXPECT_EQ(a.solver.engine, b.solver.engine);
   EXPECT_EQ(a.solver.message, b.solver.message);
@@ -142,6 +144,8 @@ Certificate synthetic_certificate(SolveStatus status) {
   c.solver.mu = 1.25e-11;
   c.solver.gap = 3.75e-9;
   c.solver.newton_decrement = 8.998e-06;
+  c.solver.reason = status == SolveStatus::Inaccurate ? SolveReason::GapTooWide : SolveReason::Decided;
+  c.solver.reduced = true;
   c.solver.seconds = 0.0123;
   c.solver.engine = "Ipopt 3.14.test";
   c.solver.message = "duality gap below tolerance";
@@ -347,7 +351,7 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
   for (auto it = s.begin(); it != s.end(); ++it) keys.insert(it.key());
   // README, "synth": the documented --json keys.
   EXPECT_EQ(keys, (std::set<std::string>{"status", "t", "L1", "L2", "gamma", "epsilon", "M1", "M2",
-                                         "lambda_max", "iterations", "seconds", "certificate"}));
+                                         "lambda_max", "reason", "iterations", "seconds", "certificate"}));
   EXPECT_EQ(s.at("status"), "feasible");
   EXPECT_NEAR(s.at("t").get<double>(), reference_tstar("default_problem_n4_corrected"), 1e-6);
   EXPECT_EQ(s.at("certificate"), cert);
@@ -356,6 +360,7 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
   EXPECT_EQ(s.at("L1").get<Eigen::MatrixXd>(), c.gains.L1);
   EXPECT_EQ(s.at("L2").get<Eigen::MatrixXd>(), c.gains.L2);
   EXPECT_EQ(s.at("gamma").get<double>(), c.decision.gamma);
+  EXPECT_EQ(s.at("reason"), "decided");
   EXPECT_EQ(s.at("M1").get<double>(), 0.01);  // problems/default.json
   EXPECT_EQ(s.at("M2").get<double>(), 0.01);
   EXPECT_EQ(s.at("epsilon").get<std::vector<double>>(),

@@ -173,6 +173,16 @@ struct EnumNames<SolveStatus> {
   }};
 };
 
+template <>
+struct EnumNames<SolveReason> {
+  static constexpr std::array<std::pair<SolveReason, const char*>, 4> table{{
+      {SolveReason::Decided, "decided"},
+      {SolveReason::IterationLimit, "iteration-limit"},
+      {SolveReason::GapTooWide, "gap-too-wide"},
+      {SolveReason::NumericalFailure, "numerical-failure"},
+  }};
+};
+
 template <typename E, typename = void>
 struct has_enum_names : std::false_type {};
 template <typename E>

@@ -47,6 +47,7 @@ nlohmann::json synth_summary(const Certificate& cert, const std::string& certifi
           {"M1", cert.lmi_data.M1},
           {"M2", cert.lmi_data.M2},
           {"lambda_max", lambda_max},
+          {"reason", cert.solver.reason},
           {"iterations", cert.solver.newton_iterations},
           {"seconds", cert.solver.seconds},
           {"certificate", certificate_path}};
@@ -78,8 +79,9 @@ int run_synth(const SynthOptions& o) {
           << " rad/s, rounded up)";
     }
     log << "\n"
-        << "  status: " << to_string(res.status) << "   t* = " << res.t << "  (dual bound " << res.t_lower
-        << ")\n"
+        << "  status: " << to_string(res.status)
+        << (res.status == SolveStatus::Inaccurate ? std::string(" (") + to_string(res.info.reason) + ")" : "")
+        << "   t* = " << res.t << "  (dual bound " << res.t_lower << ")\n"
         << "  solver: " << res.info.outer_iterations << " centring steps, " << res.info.newton_iterations
         << " Newton iterations (" << res.info.engine << "), gap " << res.info.gap << ", "
         << res.info.seconds * 1e3 << " ms: " << res.info.message << "\n";
