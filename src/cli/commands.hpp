@@ -35,5 +35,7 @@ CLI::Option* enum_option(CLI::Option* option) {
 void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
+void setup_frontier(CLI::App& app, Runner& run);
+void setup_tune(CLI::App& app, Runner& run);
 
 }  // namespace helisynth::cli

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   setup_synth(app, run);
   setup_verify(app, run);
   setup_simulate(app, run);
+  setup_frontier(app, run);
+  setup_tune(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
