@@ -71,6 +71,30 @@ TEST(Frontier, ClosedFormDoesNotDependOnN) {
   EXPECT_GE(r.scale_hi, kM2Star / m2 * (1 - 1e-7));
 }
 
+// Along eps4 the same closed form gives an interval: with M2 = m fixed, (31) is strictly
+// feasible iff 1 - 16/eps4 - 1/4 > m (10 + eps4), i.e. m eps4^2 + (10 m - 3/4) eps4 + 16 < 0
+// (S11 does not involve eps4). For m = 0.005 the roots are (0.7 -+ sqrt(0.17)) / 0.01, so from
+// eps4 = 64 the feasible factors are (28.77/64, 111.23/64): the frontier is the upper root,
+// and a bracket whose lower end lies below the lower root does not bracket.
+TEST(Frontier, ClosedFormIntervalAlongEps4) {
+  const double m = 0.005;
+  const double b = 10 * m - 0.75;
+  const double root_lo = (-b - std::sqrt(b * b - 64 * m)) / (2 * m);
+  const double root_hi = (-b + std::sqrt(b * b - 64 * m)) / (2 * m);
+  const json doc = closed_form_problem(m, 1);
+  FrontierSettings settings;
+  settings.lo = 0.5;
+  settings.hi = 4;
+  settings.tol = 1e-5;
+  const FrontierResult r = find_frontier(doc, {"lmi.epsilon.3"}, settings);
+  EXPECT_LE(r.scale_lo, root_hi / 64);
+  EXPECT_GE(r.scale_hi, root_hi / 64 * (1 - 1e-7));
+  EXPECT_LE(r.scale_hi - r.scale_lo, settings.tol * r.scale_hi);
+  EXPECT_DOUBLE_EQ(r.values["lmi.epsilon.3"].get<double>(), 64 * r.scale_lo);
+  settings.lo = 0.9 * root_lo / 64;
+  EXPECT_THROW(find_frontier(doc, {"lmi.epsilon.3"}, settings), InputError);
+}
+
 TEST(Frontier, ToleranceIsHonouredAndBoundsTheSolveCount) {
   for (double tol : {1e-1, 1e-2, 1e-3, 1e-4}) {
     FrontierSettings settings;

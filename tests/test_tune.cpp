@@ -2,8 +2,12 @@
 // failing points, a case whose optimum is known from a dense grid, and determinism.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
+
+#include <sys/wait.h>
 
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
@@ -163,4 +167,32 @@ TEST(Tune, BadInputIsAnInputError) {
   EXPECT_THROW(tune(certified(), {{"controller.k1", 1, 2}}, s), InputError);
   json observer_only = load_problem_file(path("tests/data/good/observer_only_n8.json")).document;
   EXPECT_THROW(tune(observer_only, {{"lmi.M2", 0.01, 0.1}}), InputError);
+}
+
+TEST(TuneCli, WritesTheTunedProblemAndAVerifiableCertificate) {
+  const std::string dir = testing::TempDir();
+  const std::string out = dir + "tune_cli.json";
+  const std::string cert = dir + "tune_cli.cert.json";
+  std::remove(out.c_str());
+  std::remove(cert.c_str());
+  const std::string bin = HELISYNTH_BINARY;
+  const std::string problem = path("problems/certified.json");
+  const std::string cmd = bin + " tune " + problem + " --params controller.k1 --bounds 1:3 --max-evals 8 -q --json -o " +
+                          out + " > " + dir + "tune_cli.stdout";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const json summary = read_json_file(dir + "tune_cli.stdout");
+  const json tuned = read_json_file(out);
+  EXPECT_EQ(tuned["controller"]["k1"].get<double>(), summary["values"]["controller.k1"].get<double>());
+  EXPECT_LT(summary["cost"].get<double>(), summary["start_cost"].get<double>());
+  EXPECT_EQ(std::system((bin + " verify -q " + cert).c_str()), 0);
+
+  // No accepted point: exit 1 and nothing written.
+  const std::string none = dir + "tune_cli_none.json";
+  std::remove(none.c_str());
+  const int status = std::system((bin + " tune " + problem + " --params lmi.lipschitz.rates --bounds 1.05:1.5 --max-evals 3 -q -o " +
+                                  none + " 2> /dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_EQ(std::fopen(none.c_str(), "r"), nullptr);
+  const int bad = std::system((bin + " tune " + problem + " --params controller.k1 --bounds 1 -o " + none + " 2> /dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(bad), 2);
 }
