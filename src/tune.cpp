@@ -57,6 +57,11 @@ void TuneSettings::validate(std::size_t parameters) const {
   if (!(settling_band > 0 && settling_band < 1)) {
     throw InputError("", "--settling-band must be in (0, 1) (a fraction of kb1), got " + detail::num6(settling_band));
   }
+  if (!(simulation.rtol > 0) || !(simulation.atol > 0) || !std::isfinite(simulation.rtol) ||
+      !std::isfinite(simulation.atol)) {
+    throw InputError("", "--rtol and --atol must be finite and > 0, got " + detail::num6(simulation.rtol) + " and " +
+                             detail::num6(simulation.atol));
+  }
   if (!start.empty() && start.size() != parameters) {
     throw InputError("", "--start has " + std::to_string(start.size()) + " values for " + std::to_string(parameters) +
                              " parameters");

@@ -172,6 +172,11 @@ void setup_tune(CLI::App& app, Runner& run) {
       ->delimiter(',');
   sub->add_option("--settling-band", o->settings.settling_band, "settling cost: band as a fraction of kb1")
       ->capture_default_str();
+  enum_option<Integrator>(sub->add_option("--integrator", o->settings.simulation.integrator,
+                                          "The replay's integrator (recorded in the certificate; verify re-runs it)"))
+      ->default_str("dopri5");
+  sub->add_option("--rtol", o->settings.simulation.rtol, "The replay's relative tolerance")->capture_default_str();
+  sub->add_option("--atol", o->settings.simulation.atol, "The replay's absolute tolerance")->capture_default_str();
   sub->add_option("-o,--output", o->output, "Tuned problem to write")->required();
   sub->add_option("--cert", o->cert, "Its certificate (default: <output stem>.cert.json)");
   sub->add_flag("--json", o->json,
