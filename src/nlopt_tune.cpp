@@ -1,6 +1,7 @@
 // tune(): NLopt's derivative-free minimisers over the penalised closed-loop cost of tune.cpp.
 // The only file that includes NLopt.
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <string>
@@ -81,9 +82,19 @@ struct Search {
     return e.objective;
   }
 
+  // NLopt's C++ wrapper swallows a callback's exception into a generic failure, so it is kept
+  // here and rethrown after optimize(): an InputError must still reach main as exit 2.
+  std::exception_ptr error;
+
   static double thunk(const std::vector<double>& x, std::vector<double>& grad, void* self) {
-    if (!grad.empty()) throw std::logic_error("derivative-free algorithm asked for a gradient");
-    return (*static_cast<Search*>(self))(x);
+    auto* search = static_cast<Search*>(self);
+    try {
+      if (!grad.empty()) throw std::logic_error("derivative-free algorithm asked for a gradient");
+      return (*search)(x);
+    } catch (...) {
+      search->error = std::current_exception();
+      throw nlopt::forced_stop();
+    }
   }
 };
 
@@ -126,7 +137,7 @@ TuneResult tune(const json& doc, const std::vector<TuneParam>& params, const Tun
     }
   }
 
-  Search search{doc, params, settings, on_evaluation, result, {}};
+  Search search{doc, params, settings, on_evaluation, result, {}, nullptr};
   result.start_evaluation = search.evaluate(result.start);
 
   nlopt::srand(settings.seed);
@@ -144,6 +155,7 @@ TuneResult tune(const json& doc, const std::vector<TuneParam>& params, const Tun
   try {
     result.stop_reason = stop_reason(opt.optimize(x, f));
   } catch (const std::exception& e) {
+    if (search.error) std::rethrow_exception(search.error);
     // NLopt stops with an exception on round-off or an invalid argument; the best accepted
     // point so far stands.
     result.stop_reason = std::string("NLopt stopped: ") + e.what();

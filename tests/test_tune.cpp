@@ -169,6 +169,22 @@ TEST(Tune, BadInputIsAnInputError) {
   EXPECT_THROW(tune(observer_only, {{"lmi.M2", 0.01, 0.1}}), InputError);
 }
 
+// NLopt's C++ wrapper turns a callback's exception into a generic failure; tune must hand the
+// original back (an InputError is exit 2, not a silently shortened search).
+TEST(Tune, AnExceptionDuringTheSearchReachesTheCaller) {
+  int calls = 0;
+  const auto throw_on_second = [&calls](const TuneEvaluation&, double) {
+    if (++calls == 2) throw InputError("/controller/k1", "stop here");
+  };
+  try {
+    tune(certified(), {{"controller.k1", 1, 3}}, TuneSettings{}, throw_on_second);
+    FAIL() << "expected the InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path(), "/controller/k1");
+    EXPECT_EQ(calls, 2);
+  }
+}
+
 TEST(TuneCli, WritesTheTunedProblemAndAVerifiableCertificate) {
   const std::string dir = testing::TempDir();
   const std::string out = dir + "tune_cli.json";
