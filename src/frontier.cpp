@@ -93,7 +93,8 @@ FrontierResult find_frontier(const json& doc, const std::vector<std::string>& ke
   if (feasible(on_grid.back())) {
     throw InputError("", "still strictly feasible at --hi = " + detail::num6(settings.hi) +
                              " (t* = " + detail::num6(on_grid.back().t) +
-                             "): the bracket does not bracket; raise --hi");
+                             "): the bracket does not bracket; raise --hi (or the keys do not enter LMI (31): controller and "
+                             "scenario keys do not)");
   }
   std::size_t first = grid.size();
   for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
