@@ -2,6 +2,7 @@
 // failing points, a case whose optimum is known from a dense grid, and determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -63,6 +64,48 @@ TEST(Tune, IseMatchesSimpsonOnTheSamples) {
   ASSERT_TRUE(e.accepted) << e.reason;
   EXPECT_NEAR(e.cost, ise_by_simpson(certified()), 1e-5 * e.cost);
   EXPECT_EQ(e.objective, e.cost);
+}
+
+// Peak, effort and settling from the samples, computed here: the summary's peak and effort are
+// maxima over every integrator step, so the sampled ones may only be smaller (by little, at a
+// 1 ms sample spacing); settling is the first sample after the last one outside the band.
+TEST(Tune, PeakEffortAndSettlingAgreeWithTheSamples) {
+  const json doc = certified();
+  const Problem p = problem_from_json(doc);
+  SynthesisOptions options;
+  options.replay = false;
+  const Certificate c = synthesise(p, options).certificate;
+  const ClosedLoopSpec spec =
+      make_closed_loop_spec(p, c.gains.L1, c.gains.L2, c.decision.epsilon[0], c.decision.epsilon[1]);
+  SimulationSettings sim;
+  double peak = 0.0, effort = 0.0, settled = 0.0;
+  bool inside = true;
+  const double band = TuneSettings{}.settling_band;
+  simulate(spec, sim, [&](const Sample& smp) {
+    const double ratio = smp.e1.cwiseAbs().cwiseQuotient(p.controller->kb1).maxCoeff();
+    peak = std::max(peak, ratio);
+    effort = std::max(effort, smp.u.cwiseAbs().maxCoeff());
+    if (ratio > band) {
+      inside = false;
+    } else if (!inside) {
+      inside = true;
+      settled = smp.t;
+    }
+  });
+  ASSERT_TRUE(inside);  // this run settles before the horizon
+  const std::vector<TuneParam> params{{"controller.k1", 0.5, 4}};
+  TuneSettings s;
+  s.cost = TuneCost::Peak;
+  const double peak_cost = evaluate_tune_point(doc, params, {2.0}, s).cost;
+  EXPECT_GE(peak_cost, peak);
+  EXPECT_LE(peak_cost, peak * (1 + 1e-3));
+  s.cost = TuneCost::Effort;
+  const double effort_cost = evaluate_tune_point(doc, params, {2.0}, s).cost;
+  EXPECT_GE(effort_cost, effort);
+  EXPECT_LE(effort_cost, effort * (1 + 1e-3));
+  s.cost = TuneCost::Settling;
+  EXPECT_EQ(evaluate_tune_point(doc, params, {2.0}, s).cost, settled);
+  EXPECT_GT(settled, 0.0);
 }
 
 TEST(Tune, RejectsAnInfeasibleLmiAndAFailedReplay) {
