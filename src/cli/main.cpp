@@ -12,10 +12,14 @@ int main(int argc, char** argv) {
       "helisynth: observer-gain synthesis (LMI (31) of Li et al., Aerospace 10(8):696, 2023) for a helicopter\n"
       "attitude/altitude output-feedback controller under full state constraints, with certificates that a\n"
       "bundled verifier re-proves.\n\n"
-      "  helisynth synth problems/default.json -o cert.json   solve the LMI, write a certificate\n"
-      "  helisynth verify cert.json                           re-prove it (CI: exit 0 valid, 1 rejected)\n"
-      "  helisynth simulate problems/default.json --cert cert.json --csv run.csv\n\n"
-      "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage, 3 inaccurate.",
+      "  helisynth synth problems/certified.json -o cert.json   solve the LMI, write a certificate\n"
+      "  helisynth verify cert.json                             re-prove it (CI: exit 0 valid, 1 rejected)\n"
+      "  helisynth simulate problems/certified.json --cert cert.json --csv run.csv\n"
+      "  helisynth frontier problems/certified.json --scale lmi.lipschitz.rates   the certified envelope\n"
+      "  helisynth tune problems/certified.json --params controller.k1 --bounds 1:4 -o tuned.json\n"
+      "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n\n"
+      "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage,\n"
+      "3 inaccurate (synth) or no verdict (simulate).",
       "helisynth"};
   app.set_version_flag("--version", std::string("helisynth ") + HELISYNTH_VERSION);
   app.require_subcommand(1);
