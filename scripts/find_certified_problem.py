@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Search for a problem where the whole chain of issue 6 holds (item 5), and write it.
+"""Search for a problem where the whole chain holds (M2 from the airframe, a feasible LMI, a replay inside the box), and write it.
 
 The chain: (a) M1 = 0 and M2 = max over the 8 vertices of the rate box of
 sigma_max(D(v))^2 (MODEL.md 4a), from the airframe; (b) LMI (31) strictly feasible with that
@@ -212,7 +212,7 @@ def main():
 
     d = sol["eps_at_solution"]
     problem["description"] = (
-        "A problem where the whole chain holds (issue 6, item 5), found by "
+        "A problem where the whole chain holds, found by "
         "scripts/find_certified_problem.py: M1 = 0 and M2 = %.5f from the paper's airframe over "
         "the rate box |p| <= %g, |q| <= %g, |r| <= %g rad/s (max over the 8 vertices of "
         "sigma_max(df2/dw)^2, MODEL.md 4a); LMI (31) is strictly feasible with it (cvxopt: "

@@ -215,8 +215,8 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   loose.tol = std::max(s.newton_tol, 1e-3);
   detail::NewtonSettings tight = loose;
   tight.tol = s.newton_tol;
-  // Ipopt's 'acceptable' stop, measured on the bundled and reference problems (total Newton
-  // iterations 579 -> 463): a loose step ends after four iterates with gradient below 1; the
+  // Ipopt's 'acceptable' stop (measured on the bundled and reference problems: about 20% fewer
+  // Newton iterations than without it): a loose step ends after four iterates with gradient below 1; the
   // last centre after two below 1e-5, because at small mu the gradient's rounding floor
   // (S_k has condition ~1/mu) sits near 1e-6, far above the 1e-10 target. That is accurate
   // enough for t (an upper bound at a strictly feasible point) and the gap; the dual point of
