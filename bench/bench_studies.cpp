@@ -1,4 +1,4 @@
-// Benchmarks of the parameter studies : one frontier of the certified rate box, its
+// Benchmarks of the parameter studies: one frontier of the certified rate box, its
 // probes on either side of the frontier (an infeasible probe also builds the dual
 // certificate inside synthesise()), and one tuning evaluation (synthesis + replay + cost).
 // Report medians: --benchmark_repetitions=N --benchmark_report_aggregates_only=true
