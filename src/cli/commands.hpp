@@ -35,5 +35,7 @@ CLI::Option* enum_option(CLI::Option* option) {
 void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
+void setup_sweep(CLI::App& app, Runner& run);
+void setup_merge(CLI::App& app, Runner& run);
 
 }  // namespace helisynth::cli

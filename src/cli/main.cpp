@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   setup_synth(app, run);
   setup_verify(app, run);
   setup_simulate(app, run);
+  setup_sweep(app, run);
+  setup_merge(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

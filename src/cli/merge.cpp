@@ -1,0 +1,54 @@
+// helisynth merge: shard outputs of one sweep joined into grid order.
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "helisynth/certificate.hpp"
+#include "helisynth/error.hpp"
+#include "helisynth/sweep.hpp"
+
+namespace helisynth::cli {
+namespace {
+
+struct MergeOptions {
+  std::vector<std::string> shards;
+  std::string output;
+};
+
+int run_merge(const MergeOptions& o) {
+  const Merged merged = merge_shards(o.shards);
+  const bool csv = o.output.size() >= 4 && o.output.compare(o.output.size() - 4, 4, ".csv") == 0;
+  std::string text;
+  if (csv) {
+    const std::vector<std::string> columns = csv_columns(merged.header);
+    for (std::size_t c = 0; c < columns.size(); ++c) text += (c ? "," : "") + csv_field(columns[c]);
+    text += "\n";
+    for (const std::string& line : merged.records) text += csv_line(nlohmann::json::parse(line), columns);
+  } else {
+    text = merged.header.dump() + "\n";
+    for (const std::string& line : merged.records) text += line + "\n";
+  }
+  if (o.output.empty()) {
+    std::cout << text << std::flush;
+  } else {
+    write_file_atomically(o.output, text);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void setup_merge(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<MergeOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "merge",
+      "Join the JSON Lines outputs of the shards of one sweep (sweep --shard I/N) into grid order. They must be\n"
+      "of the same sweep and hold every index exactly once; a gap or a duplicate is an error naming the indices.\n"
+      "Exit: 0 merged, 2 a gap, a duplicate, another sweep's file, or bad usage.");
+  sub->add_option("shards", o->shards, "Shard outputs (JSON Lines with their header line)")->required();
+  sub->add_option("-o,--output", o->output,
+                  "Merged file, written atomically (.csv: CSV; else JSON Lines); default stdout");
+  sub->callback([o, &run]() { run = [o]() { return run_merge(*o); }; });
+}
+
+}  // namespace helisynth::cli

@@ -1,0 +1,822 @@
+// Parameter sweeps: grid grammar, dotted keys into the problem document, points run through
+// synthesise() on a thread pool with in-order emission, CSV columns, and the merge of shards.
+#include "helisynth/sweep.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <Eigen/SVD>
+
+#include "helisynth/certificate.hpp"
+#include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
+#include "helisynth/problem.hpp"
+#include "helisynth/schemas_embedded.hpp"
+#include "helisynth/sha256.hpp"
+
+namespace helisynth {
+namespace {
+
+using nlohmann::json;
+
+// ------------------------------------------------------------------------------------------
+// Grid grammar
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string::size_type start = 0;
+  for (;;) {
+    const auto end = text.find(separator, start);
+    parts.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) return parts;
+    start = end + 1;
+  }
+}
+
+std::optional<double> parse_number(const std::string& text) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text.front()))) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+bool is_integer_literal(const std::string& text) {
+  const std::size_t start = (!text.empty() && (text[0] == '-' || text[0] == '+')) ? 1 : 0;
+  return text.size() > start && text.size() - start <= 15 &&
+         std::all_of(text.begin() + static_cast<std::ptrdiff_t>(start), text.end(),
+                     [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// A list item or a range end as JSON: integer literals stay integers (lmi.channels is an
+// integer field), other numbers are doubles, anything else a string (controller.law).
+json literal(const std::string& text) {
+  if (is_integer_literal(text)) return json(std::stoll(text));
+  if (const auto v = parse_number(text)) return json(*v);
+  return json(text);
+}
+
+double number_or_throw(const std::string& text, const std::string& spec, const char* what) {
+  const auto v = parse_number(text);
+  if (!v) throw InputError("", "--vary spec '" + spec + "': " + what + " '" + text + "' is not a finite number");
+  return *v;
+}
+
+std::size_t count_or_throw(const std::string& text, const std::string& spec) {
+  if (!is_integer_literal(text) || text[0] == '-' || text[0] == '+' || std::stoll(text) < 1) {
+    throw InputError("", "--vary spec '" + spec + "': count '" + text + "' is not an integer >= 1");
+  }
+  return static_cast<std::size_t>(std::stoll(text));
+}
+
+double round15(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.15g", v);
+  return std::strtod(text, nullptr);
+}
+
+// ------------------------------------------------------------------------------------------
+// Keys: walking the document, and the schema where the document leaves a field at its default.
+
+std::vector<std::string> key_tokens(const std::string& key) {
+  if (key.empty()) throw InputError("", "--vary: empty KEY");
+  std::vector<std::string> tokens = split(key, '.');
+  for (const std::string& t : tokens) {
+    if (t.empty()) throw InputError("", "--vary key '" + key + "': empty component");
+  }
+  return tokens;
+}
+
+std::string pointer_of(const std::vector<std::string>& tokens, std::size_t count) {
+  std::string p;
+  for (std::size_t i = 0; i < count; ++i) p += "/" + tokens[i];
+  return p.empty() ? "/" : p;
+}
+
+std::string field_list(const json& object) {
+  std::string names;
+  for (auto it = object.begin(); it != object.end(); ++it) names += (names.empty() ? "" : ", ") + it.key();
+  return names.empty() ? "(none)" : names;
+}
+
+bool is_scalar(const json& v) { return v.is_number() || v.is_string() || v.is_boolean(); }
+
+// The plain subschemas at one place of the problem schema ($ref followed; of a oneOf/anyOf,
+// the branches whose type admits `value`, the document's value there).
+void expand_schema(const json& root, const json& schema, const json* value, std::vector<const json*>& out,
+                   int depth = 0) {
+  if (depth > 16 || !schema.is_object()) return;
+  if (const auto ref = schema.find("$ref"); ref != schema.end() && ref->is_string()) {
+    const std::string& target = ref->get_ref<const std::string&>();
+    const json::json_pointer pointer(target.substr(1));
+    if (target.rfind("#/", 0) == 0 && root.contains(pointer)) expand_schema(root, root.at(pointer), value, out, depth + 1);
+    return;
+  }
+  for (const char* combinator : {"oneOf", "anyOf"}) {
+    if (const auto branches = schema.find(combinator); branches != schema.end()) {
+      for (const json& branch : *branches) expand_schema(root, branch, value, out, depth + 1);
+      return;
+    }
+  }
+  if (value != nullptr) {
+    const auto type = schema.find("type");
+    if (type != schema.end() && type->is_string()) {
+      const std::string& t = type->get_ref<const std::string&>();
+      if ((t == "object") != value->is_object() || (t == "array") != value->is_array()) return;
+    }
+  }
+  out.push_back(&schema);
+}
+
+// Whether the problem schema lets the object at `tokens[0..depth)` (whose document value is
+// `parent`) have the scalar field `tokens[depth]`: the walk follows the document's values, so
+// a oneOf is resolved by the form the document uses.
+bool schema_allows_scalar_field(const json& doc, const std::vector<std::string>& tokens, std::size_t depth) {
+  const json root = json::parse(schemas::kProblem);
+  std::vector<const json*> here;
+  const json* value = &doc;
+  expand_schema(root, root, value, here);
+  for (std::size_t i = 0; i <= depth; ++i) {
+    const std::string& token = tokens[i];
+    const json* next_value = nullptr;
+    if (i < depth) {
+      next_value = value->is_object() ? &value->at(token) : &value->at(std::stoul(token));
+    }
+    std::vector<const json*> next;
+    for (const json* s : here) {
+      if (const auto props = s->find("properties"); props != s->end() && props->contains(token)) {
+        expand_schema(root, props->at(token), next_value, next);
+      } else if (const auto items = s->find("items"); items != s->end() && value->is_array()) {
+        expand_schema(root, *items, next_value, next);
+      }
+    }
+    here = std::move(next);
+    if (i < depth) value = next_value;
+  }
+  for (const json* s : here) {
+    const auto type = s->find("type");
+    if (type != s->end() && type->is_string()) {
+      const std::string& t = type->get_ref<const std::string&>();
+      if (t == "number" || t == "integer" || t == "string" || t == "boolean") return true;
+    }
+  }
+  return false;
+}
+
+// The value KEY names in `doc`, or nullptr when it is a schema-allowed scalar the document
+// omits (to be created in `*parent_out` under `*field_out`). InputError otherwise.
+json* resolve(json& doc, const std::string& key, json** parent_out, std::string* field_out) {
+  const std::vector<std::string> tokens = key_tokens(key);
+  json* cur = &doc;
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string& token = tokens[i];
+    const std::string where = pointer_of(tokens, i);
+    if (cur->is_object()) {
+      const auto it = cur->find(token);
+      if (it != cur->end()) {
+        cur = &*it;
+        continue;
+      }
+      if (i + 1 == tokens.size() && schema_allows_scalar_field(doc, tokens, i)) {
+        *parent_out = cur;
+        *field_out = token;
+        return nullptr;
+      }
+      throw InputError("", "--vary key '" + key + "': the problem has no '" + token + "' in " + where +
+                               " (there: " + field_list(*cur) + ")");
+    }
+    if (cur->is_array()) {
+      if (!is_integer_literal(token) || token[0] == '-' || token[0] == '+' ||
+          std::stoull(token) >= cur->size()) {
+        throw InputError("", "--vary key '" + key + "': '" + token + "' is not an index of the array " + where +
+                                 " (" + std::to_string(cur->size()) + " elements)");
+      }
+      cur = &(*cur)[std::stoul(token)];
+      continue;
+    }
+    throw InputError("", "--vary key '" + key + "': " + where + " is a single value, it has no '" + token + "'");
+  }
+  if (cur->is_object()) {
+    throw InputError("", "--vary key '" + key + "' names an object; name one of its fields (" + field_list(*cur) + ")");
+  }
+  if (cur->is_array()) {
+    if (cur->empty() || !std::all_of(cur->begin(), cur->end(), is_scalar)) {
+      throw InputError("", "--vary key '" + key + "' names an array whose elements are not all numbers; name one element (" +
+                               key + ".0, ...)");
+    }
+  }
+  return cur;
+}
+
+// ------------------------------------------------------------------------------------------
+// Records
+
+json status_name(SolveStatus s) { return json(s); }
+
+double spectral_norm(const Eigen::MatrixXd& m) {
+  if (m.size() == 0) return 0.0;
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(m).singularValues()(0);
+}
+
+std::string failure_text(const Failure& f) {
+  std::ostringstream s;
+  s << "replay: " << to_string(f.kind) << " at t = " << f.time;
+  if (!f.channel.empty()) s << " (" << f.channel << ")";
+  s << ": " << f.reason;
+  return s.str();
+}
+
+json empty_record(const SweepPlan& plan, std::size_t index) {
+  json values = json::object();
+  const std::vector<json> point = plan.grid().point(index);
+  for (std::size_t a = 0; a < point.size(); ++a) values[plan.grid().axes()[a].key] = point[a];
+  json r = {{"index", index}, {"values", values}, {"status", nullptr}, {"t", nullptr},
+            {"gamma", nullptr}, {"eps", nullptr}, {"M1", nullptr}, {"M2", nullptr},
+            {"L1_norm", nullptr}, {"L2_norm", nullptr}, {"seconds", nullptr}, {"error", nullptr}};
+  if (plan.options().synthesis.replay) r["replay"] = nullptr;
+  return r;
+}
+
+void flatten(const json& value, const std::string& prefix, std::vector<std::pair<std::string, json>>& out) {
+  if (value.is_object()) {
+    for (auto it = value.begin(); it != value.end(); ++it) flatten(it.value(), prefix + "." + it.key(), out);
+  } else if (value.is_array()) {
+    for (std::size_t i = 0; i < value.size(); ++i) flatten(value[i], prefix + "." + std::to_string(i), out);
+  } else {
+    out.emplace_back(prefix, value);
+  }
+}
+
+// Every column of a replay summary (a summary with a failure, so that failure.* are there).
+std::vector<std::string> replay_columns() {
+  SimulationSummary s;
+  s.failure = Failure{};
+  std::vector<std::pair<std::string, json>> flat;
+  flatten(to_json(s), "replay", flat);
+  std::vector<std::string> names;
+  for (const auto& f : flat) names.push_back(f.first);
+  return names;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("", "cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------
+
+std::vector<json> parse_spec(const std::string& spec) {
+  if (spec.empty()) throw InputError("", "--vary: empty SPEC (start:stop:count, log:start:stop:count or v1,v2,...)");
+  const std::vector<std::string> colon = split(spec, ':');
+  if (colon.size() == 3 || (colon.size() == 4 && colon[0] == "log")) {
+    const bool log = colon.size() == 4;
+    const std::size_t o = log ? 1 : 0;
+    const double a = number_or_throw(colon[o], spec, "start");
+    const double b = number_or_throw(colon[o + 1], spec, "stop");
+    const std::size_t count = count_or_throw(colon[o + 2], spec);
+    if (count == 1 && a != b) {
+      throw InputError("", "--vary spec '" + spec + "': a count of 1 needs start == stop");
+    }
+    if (log && (a <= 0.0 || b <= 0.0)) {
+      throw InputError("", "--vary spec '" + spec + "': log spacing needs start > 0 and stop > 0");
+    }
+    const bool integers = !log && is_integer_literal(colon[0]) && is_integer_literal(colon[1]);
+    std::vector<json> values;
+    values.reserve(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      // Interpolation from both ends (not start + i step) hits both endpoints exactly.
+      const double w = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
+      double v;
+      if (i == 0) {
+        v = a;
+      } else if (i + 1 == count) {
+        v = b;
+      } else if (log) {
+        v = std::exp((1.0 - w) * std::log(a) + w * std::log(b));
+      } else {
+        v = (a * static_cast<double>(count - 1 - i) + b * static_cast<double>(i)) / static_cast<double>(count - 1);
+      }
+      // Rounded to 15 significant digits, so that 0.05:0.3:6 gives the decimals a user would
+      // type (0.2, not 0.19999999999999998); the change is below 1e-15 relative.
+      v = round15(v);
+      if (integers && v == std::floor(v)) {
+        values.emplace_back(static_cast<long long>(v));
+      } else {
+        values.emplace_back(v);
+      }
+    }
+    return values;
+  }
+  if (colon.size() != 1) {
+    throw InputError("", "--vary spec '" + spec + "': expected start:stop:count, log:start:stop:count or v1,v2,...");
+  }
+  std::vector<json> values;
+  for (const std::string& item : split(spec, ',')) {
+    if (item.empty()) throw InputError("", "--vary spec '" + spec + "': empty list item");
+    values.push_back(literal(item));
+  }
+  return values;
+}
+
+Axis parse_vary(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos) throw InputError("", "--vary '" + text + "': expected KEY=SPEC");
+  Axis axis{text.substr(0, eq), parse_spec(text.substr(eq + 1))};
+  key_tokens(axis.key);
+  return axis;
+}
+
+Grid::Grid(std::vector<Axis> axes, bool zip) : axes_(std::move(axes)), zip_(zip) {
+  if (axes_.empty()) throw InputError("", "sweep: no --vary given");
+  for (std::size_t a = 0; a < axes_.size(); ++a) {
+    for (std::size_t b = 0; b < a; ++b) {
+      if (axes_[a].key == axes_[b].key) throw InputError("", "--vary key '" + axes_[a].key + "' given twice");
+    }
+  }
+  if (zip_) {
+    size_ = axes_[0].values.size();
+    for (const Axis& axis : axes_) {
+      if (axis.values.size() != size_) {
+        throw InputError("", "--zip: '" + axes_[0].key + "' has " + std::to_string(size_) + " values but '" +
+                                 axis.key + "' has " + std::to_string(axis.values.size()));
+      }
+    }
+  } else {
+    size_ = 1;
+    for (const Axis& axis : axes_) {
+      if (axis.values.size() > (std::size_t{1} << 40) / size_) throw InputError("", "sweep: the grid is too large");
+      size_ *= axis.values.size();
+    }
+  }
+}
+
+std::vector<json> Grid::point(std::size_t index) const {
+  std::vector<json> values(axes_.size());
+  if (zip_) {
+    for (std::size_t a = 0; a < axes_.size(); ++a) values[a] = axes_[a].values[index];
+    return values;
+  }
+  // Mixed radix, the last axis fastest.
+  for (std::size_t a = axes_.size(); a-- > 0;) {
+    const std::size_t n = axes_[a].values.size();
+    values[a] = axes_[a].values[index % n];
+    index /= n;
+  }
+  return values;
+}
+
+void check_key(const json& doc, const std::string& key) {
+  json copy = doc;
+  json* parent = nullptr;
+  std::string field;
+  resolve(copy, key, &parent, &field);
+}
+
+void apply_key(json& doc, const std::string& key, const json& value) {
+  json* parent = nullptr;
+  std::string field;
+  json* target = resolve(doc, key, &parent, &field);
+  if (target == nullptr) {
+    (*parent)[field] = value;
+  } else if (target->is_array()) {
+    for (json& element : *target) element = value;
+  } else {
+    *target = value;
+  }
+}
+
+SweepPlan::SweepPlan(json base, Grid grid, SweepOptions options)
+    : base_(std::move(base)), grid_(std::move(grid)), options_(std::move(options)) {
+  if (options_.jobs < 1) throw InputError("", "sweep: -j must be at least 1");
+  if (options_.shard_count < 1 || options_.shard_index >= options_.shard_count) {
+    throw InputError("", "sweep: --shard I/N needs 0 <= I < N, got " + std::to_string(options_.shard_index) + "/" +
+                             std::to_string(options_.shard_count));
+  }
+  for (const Axis& axis : grid_.axes()) check_key(base_, axis.key);
+}
+
+json SweepPlan::point_document(std::size_t index) const {
+  json doc = base_;
+  const std::vector<json> values = grid_.point(index);
+  for (std::size_t a = 0; a < values.size(); ++a) apply_key(doc, grid_.axes()[a].key, values[a]);
+  return doc;
+}
+
+std::vector<std::size_t> SweepPlan::indices() const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = options_.shard_index; i < grid_.size(); i += options_.shard_count) out.push_back(i);
+  return out;
+}
+
+json SweepPlan::header() const {
+  json axes = json::array();
+  for (const Axis& axis : grid_.axes()) axes.push_back({{"key", axis.key}, {"values", axis.values}});
+  const SynthesisOptions& s = options_.synthesis;
+  const SimulationSettings& r = s.replay_settings;
+  // Everything that changes a record's numbers goes into the digest.
+  const json identity = {
+      {"problem", base_},
+      {"axes", axes},
+      {"zip", grid_.zip()},
+      {"objective", s.objective ? json(*s.objective) : json(nullptr)},
+      {"solver", {{"gap_tol", s.solver.gap_tol}, {"mu_init", s.solver.mu_init}, {"mu_factor", s.solver.mu_factor},
+                  {"max_outer", s.solver.max_outer}, {"max_newton", s.solver.max_newton},
+                  {"newton_tol", s.solver.newton_tol}}},
+      {"replay", s.replay},
+      {"replay_settings", {{"integrator", r.integrator}, {"rtol", r.rtol}, {"atol", r.atol}, {"step", r.step},
+                           {"max_steps", r.max_steps}}}};
+  return {{"helisynth_sweep", 1},
+          {"sweep_sha256", sha256_hex(canonical_serialisation(identity))},
+          {"problem_sha256", problem_digest(base_)},
+          {"points", grid_.size()},
+          {"axes", axes},
+          {"zip", grid_.zip()},
+          {"replay", s.replay},
+          {"shard", {options_.shard_index, options_.shard_count}}};
+}
+
+std::string SweepPlan::certificate_path(std::size_t index) const {
+  const std::size_t width = std::to_string(grid_.size() == 0 ? 0 : grid_.size() - 1).size();
+  std::string number = std::to_string(index);
+  if (number.size() < width) number.insert(0, width - number.size(), '0');
+  return options_.certs_dir + "/point-" + number + ".cert.json";
+}
+
+json SweepPlan::failed_record(std::size_t index, const std::string& error) const {
+  json record = empty_record(*this, index);
+  record["status"] = "error";
+  record["error"] = error;
+  return record;
+}
+
+json SweepPlan::run_point(std::size_t index) const {
+  const auto start = std::chrono::steady_clock::now();
+  json record = empty_record(*this, index);
+  try {
+    Problem problem;
+    try {
+      problem = problem_from_json(point_document(index));
+    } catch (const InputError& e) {
+      record["status"] = "invalid";
+      record["error"] = e.what();
+      return record;
+    }
+    const Synthesis synthesis = synthesise(problem, options_.synthesis);
+    const Certificate& cert = synthesis.certificate;
+    record["status"] = status_name(cert.status);
+    record["t"] = cert.t;
+    record["gamma"] = cert.decision.gamma;
+    record["eps"] = cert.decision.epsilon;
+    record["M1"] = cert.lmi_data.M1;
+    record["M2"] = cert.lmi_data.M2;
+    if (cert.status == SolveStatus::Feasible) {
+      record["L1_norm"] = spectral_norm(cert.gains.L1);
+      record["L2_norm"] = spectral_norm(cert.gains.L2);
+    }
+    if (cert.status == SolveStatus::Inaccurate) record["error"] = "solver: inaccurate: " + cert.solver.message;
+    if (options_.synthesis.replay && cert.replay) {
+      record["replay"] = to_json(*cert.replay);
+      if (cert.replay->failure) record["error"] = failure_text(*cert.replay->failure);
+    }
+    if (!options_.certs_dir.empty()) write_file_atomically(certificate_path(index), to_json(cert).dump(2) + "\n");
+  } catch (const InputError& e) {
+    record["status"] = "error";
+    record["error"] = e.what();
+  } catch (const std::exception& e) {
+    record["status"] = "error";
+    record["error"] = std::string("internal error: ") + e.what();
+  }
+  record["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return record;
+}
+
+namespace {
+
+void write_all(int fd, const std::string& text) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) _exit(3);  // the parent is gone: nothing to report to
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+std::string death_text(int status) {
+  if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  return "status " + std::to_string(status);
+}
+
+// One worker process: its pipe, what is read but not yet a line, the point it runs.
+struct Worker {
+  pid_t pid = -1;
+  int fd = -1;
+  std::string pending;
+  std::optional<std::size_t> running;  // position in `indices`
+};
+
+}  // namespace
+
+void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
+               const std::function<void(const json&)>& emit) {
+  const std::size_t n = indices.size();
+  const std::size_t jobs = std::min<std::size_t>(plan.options().jobs, n);
+  if (jobs <= 1) {
+    for (std::size_t k = 0; k < n; ++k) emit(plan.run_point(indices[k]));
+    return;
+  }
+  // Points are claimed from a counter in shared memory, so a slow point does not hold up a
+  // static share of the others; each worker reports "S k" before point k and "R k record"
+  // after it on its own pipe.
+  void* shared = ::mmap(nullptr, sizeof(std::atomic<std::size_t>), PROT_READ | PROT_WRITE,
+                        MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) throw std::runtime_error(std::string("mmap: ") + std::strerror(errno));
+  auto* next = new (shared) std::atomic<std::size_t>(0);
+  std::vector<Worker> workers;
+  std::vector<std::optional<json>> done(n);
+
+  auto spawn = [&]() {
+    int p[2];
+    if (::pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    std::fflush(nullptr);
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      ::close(p[0]);
+      ::close(p[1]);
+      throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      ::close(p[0]);
+      for (const Worker& w : workers) ::close(w.fd);
+      for (;;) {
+        const std::size_t k = next->fetch_add(1);
+        if (k >= n) break;
+        write_all(p[1], "S " + std::to_string(k) + "\n");
+        write_all(p[1], "R " + std::to_string(k) + " " + plan.run_point(indices[k]).dump() + "\n");
+      }
+      ::close(p[1]);
+      _exit(0);  // no atexit handlers, no flush of the parent's buffers
+    }
+    ::close(p[1]);
+    Worker w;
+    w.pid = pid;
+    w.fd = p[0];
+    workers.push_back(std::move(w));
+  };
+
+  auto stop_all = [&]() {
+    for (Worker& w : workers) {
+      ::kill(w.pid, SIGTERM);
+      ::close(w.fd);
+      int status = 0;
+      ::waitpid(w.pid, &status, 0);
+    }
+    workers.clear();
+    ::munmap(shared, sizeof(std::atomic<std::size_t>));
+  };
+
+  try {
+    for (std::size_t w = 0; w < jobs; ++w) spawn();
+    std::size_t emitted = 0;
+    while (emitted < n) {
+      std::vector<pollfd> fds;
+      for (const Worker& w : workers) fds.push_back({w.fd, POLLIN, 0});
+      if (fds.empty()) throw std::runtime_error("sweep: every worker process ended before the sweep did");
+      if (::poll(fds.data(), fds.size(), -1) < 0) {
+        if (errno == EINTR) continue;
+        throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
+      }
+      bool respawn = false;
+      for (std::size_t i = fds.size(); i-- > 0;) {
+        if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        Worker& w = workers[i];
+        char buffer[1 << 16];
+        const ssize_t got = ::read(w.fd, buffer, sizeof buffer);
+        if (got < 0 && errno == EINTR) continue;
+        if (got > 0) {
+          w.pending.append(buffer, static_cast<std::size_t>(got));
+          std::string::size_type eol;
+          while ((eol = w.pending.find('\n')) != std::string::npos) {
+            const std::string line = w.pending.substr(0, eol);
+            w.pending.erase(0, eol + 1);
+            const auto space = line.find(' ', 2);
+            const std::size_t k = std::stoul(line.substr(2, space == std::string::npos ? std::string::npos : space - 2));
+            if (line[0] == 'S') {
+              w.running = k;
+            } else {
+              done[k] = json::parse(line.substr(space + 1));
+              w.running.reset();
+            }
+          }
+          continue;
+        }
+        // End of the pipe: the worker is done, or it died (a crash inside the solver): its
+        // point becomes an error record and a new worker takes the points left.
+        int status = 0;
+        ::waitpid(w.pid, &status, 0);
+        ::close(w.fd);
+        if (w.running) {
+          json record = plan.failed_record(indices[*w.running],
+                                           "the worker process running this point died: " + death_text(status));
+          done[*w.running] = std::move(record);
+          respawn = true;
+        }
+        workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+      if (respawn && next->load() < n) spawn();
+      while (emitted < n && done[emitted]) {
+        const json record = std::move(*done[emitted]);
+        done[emitted].reset();
+        ++emitted;
+        emit(record);
+      }
+    }
+  } catch (...) {
+    stop_all();
+    throw;
+  }
+  stop_all();
+}
+
+bool is_failure(const json& record) {
+  const auto error = record.find("error");
+  return error != record.end() && !error->is_null();
+}
+
+std::vector<std::string> csv_columns(const json& header) {
+  std::vector<std::string> columns{"index"};
+  for (const json& axis : header.at("axes")) columns.push_back(axis.at("key").get<std::string>());
+  for (const char* c : {"status", "t", "gamma"}) columns.emplace_back(c);
+  for (int i = 0; i < 6; ++i) columns.push_back("eps." + std::to_string(i));
+  for (const char* c : {"M1", "M2", "L1_norm", "L2_norm", "seconds", "error"}) columns.emplace_back(c);
+  if (header.at("replay").get<bool>()) {
+    for (const std::string& c : replay_columns()) columns.push_back(c);
+  }
+  return columns;
+}
+
+std::string csv_field(const json& value) {
+  std::string text;
+  if (value.is_null()) return text;
+  text = value.is_string() ? value.get<std::string>() : value.dump();
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+std::string csv_line(const json& record, const std::vector<std::string>& columns) {
+  std::vector<std::pair<std::string, json>> flat;
+  for (auto it = record.begin(); it != record.end(); ++it) {
+    if (it.key() == "values") {
+      for (auto v = it->begin(); v != it->end(); ++v) flat.emplace_back(v.key(), v.value());
+    } else {
+      flatten(it.value(), it.key(), flat);
+    }
+  }
+  std::map<std::string, json> by_name(flat.begin(), flat.end());
+  std::string line;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (c) line += ',';
+    const auto it = by_name.find(columns[c]);
+    if (it != by_name.end()) line += csv_field(it->second);
+  }
+  return line + "\n";
+}
+
+std::vector<std::string> parse_csv_line(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        fields.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back();
+    } else {
+      fields.back() += c;
+    }
+  }
+  return fields;
+}
+
+std::string index_list(std::vector<std::size_t> indices, std::size_t limit) {
+  std::sort(indices.begin(), indices.end());
+  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
+  std::string out;
+  std::size_t items = 0;
+  for (std::size_t i = 0; i < indices.size();) {
+    std::size_t j = i;
+    while (j + 1 < indices.size() && indices[j + 1] == indices[j] + 1) ++j;
+    if (items == limit) return out + ", ...";
+    out += (out.empty() ? "" : ", ") + std::to_string(indices[i]);
+    if (j > i) out += "-" + std::to_string(indices[j]);
+    ++items;
+    i = j + 1;
+  }
+  return out;
+}
+
+Merged merge_shards(const std::vector<std::string>& paths) {
+  if (paths.empty()) throw InputError("", "merge: no shard files given");
+  Merged merged;
+  std::string sweep;
+  std::size_t points = 0;
+  std::map<std::size_t, std::string> records;
+  std::vector<std::size_t> duplicates;
+  for (const std::string& path : paths) {
+    std::istringstream in(read_text(path));
+    std::string line;
+    std::size_t number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.empty()) continue;
+      json j;
+      try {
+        j = json::parse(line);
+      } catch (const json::parse_error&) {
+        throw InputError("", path + ":" + std::to_string(number) + ": not a JSON line");
+      }
+      if (number == 1) {
+        if (!j.is_object() || !j.contains("helisynth_sweep") || !j.contains("sweep_sha256") || !j.contains("points")) {
+          throw InputError("", path + ": no sweep header on line 1 (not a helisynth sweep JSON Lines file)");
+        }
+        const std::string digest = j.at("sweep_sha256").get<std::string>();
+        if (merged.header.is_null()) {
+          merged.header = j;
+          merged.header["shard"] = {0, 1};
+          sweep = digest;
+          points = j.at("points").get<std::size_t>();
+        } else if (digest != sweep) {
+          throw InputError("", path + ": from another sweep than " + paths.front() + " (sweep_sha256 " +
+                                   digest.substr(0, 12) + " vs " + sweep.substr(0, 12) + ")");
+        }
+        continue;
+      }
+      const auto index = j.is_object() ? j.find("index") : j.end();
+      if (index == j.end() || !index->is_number_unsigned()) {
+        throw InputError("", path + ":" + std::to_string(number) + ": a record without an index");
+      }
+      const std::size_t i = index->get<std::size_t>();
+      if (i >= points) {
+        throw InputError("", path + ":" + std::to_string(number) + ": index " + std::to_string(i) +
+                                 " outside the grid of " + std::to_string(points) + " points");
+      }
+      if (!records.emplace(i, line).second) duplicates.push_back(i);
+    }
+    if (number == 0) throw InputError("", path + ": empty (no sweep header)");
+  }
+  if (!duplicates.empty()) {
+    throw InputError("", "merge: duplicate indices " + index_list(duplicates) + " (a point in more than one file)");
+  }
+  std::vector<std::size_t> missing;
+  for (std::size_t i = 0; i < points; ++i) {
+    if (!records.count(i)) missing.push_back(i);
+  }
+  if (!missing.empty()) {
+    throw InputError("", "merge: missing indices " + index_list(missing) + " of " + std::to_string(points) +
+                             " (a shard absent or unfinished)");
+  }
+  for (auto& r : records) merged.records.push_back(std::move(r.second));
+  return merged;
+}
+
+}  // namespace helisynth

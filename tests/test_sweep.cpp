@@ -1,0 +1,449 @@
+// Parameter sweeps: the grid grammar against hand-listed values, dotted keys, records against
+// direct synthesise() calls and the cvxopt reference table, -j 2 against -j 1, --resume,
+// shards + merge against the single sweep, and the CLI's errors.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "helisynth/error.hpp"
+#include "helisynth/problem.hpp"
+#include "helisynth/sweep.hpp"
+#include "helisynth/synthesise.hpp"
+
+namespace helisynth {
+namespace {
+
+using nlohmann::json;
+
+std::string source(const std::string& relative) { return std::string(HELISYNTH_SOURCE_DIR) + "/" + relative; }
+
+std::vector<double> numbers(const std::vector<json>& values) {
+  std::vector<double> out;
+  for (const json& v : values) out.push_back(v.get<double>());
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------
+// Grammar
+
+TEST(SweepGrammar, LinspaceIsInclusiveWithTheTypedDecimals) {
+  EXPECT_EQ(numbers(parse_spec("0.05:0.3:6")), (std::vector<double>{0.05, 0.1, 0.15, 0.2, 0.25, 0.3}));
+  EXPECT_EQ(numbers(parse_spec("0:1:5")), (std::vector<double>{0, 0.25, 0.5, 0.75, 1}));
+  EXPECT_EQ(numbers(parse_spec("1:-1:3")), (std::vector<double>{1, 0, -1}));
+  EXPECT_EQ(numbers(parse_spec("3:3:1")), (std::vector<double>{3}));
+  EXPECT_EQ(numbers(parse_spec("0.1:0.2:3")), (std::vector<double>{0.1, 0.15, 0.2}));
+}
+
+TEST(SweepGrammar, IntegerEndsGiveIntegersWhereTheValuesAreWhole) {
+  const std::vector<json> v = parse_spec("1:4:4");
+  ASSERT_EQ(v.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_TRUE(v[i].is_number_integer()) << v[i];
+    EXPECT_EQ(v[i].get<long long>(), static_cast<long long>(i + 1));
+  }
+  const std::vector<json> w = parse_spec("0:1:3");  // 0, 0.5, 1: not all whole
+  EXPECT_TRUE(w[1].is_number_float());
+  EXPECT_EQ(w[1].get<double>(), 0.5);
+}
+
+TEST(SweepGrammar, LogSpacingIsGeometric) {
+  EXPECT_EQ(numbers(parse_spec("log:0.001:1:4")), (std::vector<double>{0.001, 0.01, 0.1, 1}));
+  EXPECT_EQ(numbers(parse_spec("log:1:16:5")), (std::vector<double>{1, 2, 4, 8, 16}));
+}
+
+TEST(SweepGrammar, ListsKeepNumbersAndStrings) {
+  const std::vector<json> v = parse_spec("1,2.5,-3e-2,blf");
+  ASSERT_EQ(v.size(), 4u);
+  EXPECT_TRUE(v[0].is_number_integer());
+  EXPECT_EQ(v[1].get<double>(), 2.5);
+  EXPECT_EQ(v[2].get<double>(), -0.03);
+  EXPECT_EQ(v[3].get<std::string>(), "blf");
+}
+
+TEST(SweepGrammar, MalformedSpecsAreInputErrors) {
+  for (const char* bad : {"", "1:2", "a:1:3", "0:1:0", "0:1:-2", "0:1:2.5", "0:1:1", "log:0:1:3", "log:-1:1:3",
+                          "1,,2", "1:2:3:4", "log:1:inf:3", "nan:1:3"}) {
+    EXPECT_THROW(parse_spec(bad), InputError) << bad;
+  }
+  EXPECT_THROW(parse_vary("lmi.M2"), InputError);
+  EXPECT_THROW(parse_vary("lmi..M2=1"), InputError);
+  const Axis axis = parse_vary("lmi.M2=0.1,0.2");
+  EXPECT_EQ(axis.key, "lmi.M2");
+  EXPECT_EQ(numbers(axis.values), (std::vector<double>{0.1, 0.2}));
+}
+
+TEST(SweepGrid, CartesianOrderIsNestedLoopsFirstAxisSlowest) {
+  const Grid grid({{"a", {1, 2}}, {"b", {10, 20, 30}}}, false);
+  ASSERT_EQ(grid.size(), 6u);
+  const std::vector<std::pair<int, int>> expected{{1, 10}, {1, 20}, {1, 30}, {2, 10}, {2, 20}, {2, 30}};
+  for (std::size_t i = 0; i < 6; ++i) {
+    const std::vector<json> p = grid.point(i);
+    EXPECT_EQ(p[0].get<int>(), expected[i].first) << i;
+    EXPECT_EQ(p[1].get<int>(), expected[i].second) << i;
+  }
+}
+
+TEST(SweepGrid, ZipPairsAndNeedsEqualLengths) {
+  const Grid grid({{"a", {1, 2, 3}}, {"b", {10, 20, 30}}}, true);
+  ASSERT_EQ(grid.size(), 3u);
+  EXPECT_EQ(grid.point(2)[0].get<int>(), 3);
+  EXPECT_EQ(grid.point(2)[1].get<int>(), 30);
+  EXPECT_THROW(Grid({{"a", {1, 2}}, {"b", {1, 2, 3}}}, true), InputError);
+  EXPECT_THROW(Grid({{"a", {1}}, {"a", {2}}}, false), InputError);
+  EXPECT_THROW(Grid({}, false), InputError);
+}
+
+// ------------------------------------------------------------------------------------------
+// Keys
+
+TEST(SweepKeys, SetsScalarsArrayElementsAndWholeArrays) {
+  json doc = read_json_file(source("problems/certified.json"));
+  apply_key(doc, "controller.k1", 3.5);
+  EXPECT_EQ(doc["controller"]["k1"].get<double>(), 3.5);
+  apply_key(doc, "airframe.inertia.1", 0.4);
+  EXPECT_EQ(doc["airframe"]["inertia"], json({0.26, 0.4, 0.29}));
+  apply_key(doc, "lmi.lipschitz.rates", 0.2);
+  EXPECT_EQ(doc["lmi"]["lipschitz"]["rates"], json({0.2, 0.2, 0.2}));
+  apply_key(doc, "lmi.lipschitz.rates.2", 0.7);
+  EXPECT_EQ(doc["lmi"]["lipschitz"]["rates"], json({0.2, 0.2, 0.7}));
+  apply_key(doc, "lmi.epsilon.2.max", 50);
+  EXPECT_EQ(doc["lmi"]["epsilon"][2], json({{"min", 0.01}, {"max", 50}}));
+  apply_key(doc, "controller.law", "quadratic");
+  EXPECT_EQ(doc["controller"]["law"], "quadratic");
+  EXPECT_NO_THROW(problem_from_json(doc));
+}
+
+TEST(SweepKeys, SchemaFieldsTheFileLeavesAtTheirDefaultAreCreated) {
+  json doc = read_json_file(source("problems/certified.json"));
+  ASSERT_FALSE(doc["lmi"].contains("radius"));
+  apply_key(doc, "lmi.radius", 1e6);
+  EXPECT_EQ(doc["lmi"]["radius"].get<double>(), 1e6);
+  ASSERT_FALSE(doc["scenario"]["reference"][1].contains("phase"));
+  apply_key(doc, "scenario.reference.1.phase", 0.5);
+  EXPECT_EQ(doc["scenario"]["reference"][1]["phase"].get<double>(), 0.5);
+  EXPECT_EQ(problem_from_json(doc).scenario->reference[1].phase, 0.5);
+}
+
+TEST(SweepKeys, KeysThatNameNothingAreErrorsNamingTheKey) {
+  const json doc = read_json_file(source("problems/certified.json"));
+  for (const char* bad : {"lmi.nope", "nope", "lmi.nope.deeper", "lmi.lipschitz.rates.3", "lmi.lipschitz.rates.x",
+                          "airframe.mass.x", "lmi", "scenario.reference", "lmi.epsilon", "lmi.epsilon.1.min",
+                          "scenario.reference.4.phase", "gains.L1"}) {
+    try {
+      check_key(doc, bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// Records
+
+std::vector<json> run_all(const SweepPlan& plan) {
+  std::vector<json> records;
+  run_sweep(plan, plan.indices(), [&](const json& r) { records.push_back(r); });
+  return records;
+}
+
+json without_seconds(json record) {
+  record.erase("seconds");
+  return record;
+}
+
+TEST(SweepRecords, InvalidPointsAreRecordsAndTheSweepGoesOn) {
+  const json base = read_json_file(source("problems/aerospace2023.json"));
+  const SweepPlan plan(base, Grid({parse_vary("lmi.M2=-1,0.1,-2")}, false), {});
+  const std::vector<json> records = run_all(plan);
+  ASSERT_EQ(records.size(), 3u);
+  EXPECT_EQ(records[0]["status"], "invalid");
+  EXPECT_NE(records[0]["error"].get<std::string>().find("/lmi/M2"), std::string::npos) << records[0];
+  EXPECT_TRUE(records[0]["t"].is_null());
+  EXPECT_EQ(records[1]["status"], "infeasible");
+  EXPECT_TRUE(records[1]["error"].is_null());
+  EXPECT_EQ(records[2]["status"], "invalid");
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(records[i]["index"].get<std::size_t>(), i);
+}
+
+TEST(SweepRecords, APointIsTheDirectSynthesisOfTheSubstitutedProblem) {
+  const json base = read_json_file(source("problems/certified.json"));
+  const SweepPlan plan(base, Grid({parse_vary("lmi.lipschitz.rates=0.2,0.4")}, false), {});
+  const std::vector<json> records = run_all(plan);
+  ASSERT_EQ(records.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    json doc = base;
+    doc["lmi"]["lipschitz"]["rates"] = json({i ? 0.4 : 0.2, i ? 0.4 : 0.2, i ? 0.4 : 0.2});
+    SynthesisOptions options;
+    options.replay = false;
+    const Synthesis direct = synthesise(problem_from_json(doc), options);
+    const json& r = records[i];
+    EXPECT_EQ(r["status"], "feasible") << r;
+    EXPECT_EQ(r["t"].get<double>(), direct.certificate.t);
+    EXPECT_EQ(r["gamma"].get<double>(), direct.certificate.decision.gamma);
+    EXPECT_EQ(r["M2"].get<double>(), direct.certificate.lmi_data.M2);
+    EXPECT_EQ(r["M1"].get<double>(), 0.0);
+    // The gains' 2-norms from their own SVD route: the largest singular value.
+    Eigen::JacobiSVD<Eigen::MatrixXd> l1(direct.certificate.gains.L1);
+    EXPECT_NEAR(r["L1_norm"].get<double>(), l1.singularValues().maxCoeff(), 1e-14);
+    EXPECT_EQ(r["eps"][0].get<double>(), 1.0);  // fixed in the file
+  }
+  // M2 grows with the rate box (MODEL.md 4a), and so does t* (a harder LMI).
+  EXPECT_LT(records[0]["M2"].get<double>(), records[1]["M2"].get<double>());
+  EXPECT_LT(records[0]["t"].get<double>(), records[1]["t"].get<double>());
+}
+
+TEST(SweepRecords, PointsOfTheReferenceTableMatchCvxopt) {
+  const json table = read_json_file(source("tests/data/reference_tstar.json"));
+  auto reference = [&](const std::string& name) {
+    for (const json& c : table["cases"]) {
+      if (c["name"] == name) return c["t_star"].get<double>();
+    }
+    ADD_FAILURE() << name << " not in the table";
+    return 0.0;
+  };
+  json base = read_json_file(source("problems/aerospace2023.json"));
+  base["lmi"]["epsilon"] = {{"min", 0.01}, {"max", 1000}};
+  const SweepPlan plan(base, Grid({parse_vary("lmi.M1=0.2,0.01"), parse_vary("lmi.M2=0.3,0.01")}, true), {});
+  const std::vector<json> records = run_all(plan);
+  ASSERT_EQ(records.size(), 2u);
+  const double t0 = reference("paper_eps_free_all_n4_as-printed");
+  const double t1 = reference("small_M_0.01_eps_free_all_n4_as-printed");
+  EXPECT_NEAR(records[0]["t"].get<double>(), t0, 1e-6 * std::max(1.0, std::abs(t0)));
+  EXPECT_NEAR(records[1]["t"].get<double>(), t1, 1e-6 * std::max(1.0, std::abs(t1)));
+  EXPECT_EQ(records[0]["status"], "infeasible");
+  EXPECT_EQ(records[1]["status"], "feasible");
+}
+
+TEST(SweepRecords, TwoWorkersGiveTheSameRecordsAsOne) {
+  const json base = read_json_file(source("problems/certified.json"));
+  const Grid grid({parse_vary("lmi.lipschitz.rates=0.15:0.6:7"), parse_vary("controller.k1=2,-1")}, false);
+  SweepOptions one;
+  one.synthesis.replay = true;
+  SweepOptions two = one;
+  two.jobs = 2;
+  const std::vector<json> a = run_all(SweepPlan(base, grid, one));
+  const std::vector<json> b = run_all(SweepPlan(base, grid, two));
+  ASSERT_EQ(a.size(), 14u);
+  ASSERT_EQ(b.size(), 14u);
+  std::size_t feasible = 0, invalid = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(b[i]["index"].get<std::size_t>(), i);
+    // Bit-identical: the dumps round-trip every double.
+    EXPECT_EQ(without_seconds(a[i]).dump(), without_seconds(b[i]).dump()) << i;
+    feasible += a[i]["status"] == "feasible";
+    invalid += a[i]["status"] == "invalid";
+  }
+  EXPECT_EQ(invalid, 7u);  // k1 = -1
+  EXPECT_GT(feasible, 0u);
+  EXPECT_FALSE(a[0]["replay"].is_null());
+}
+
+TEST(SweepRecords, ShardsPartitionTheGrid) {
+  const json base = read_json_file(source("problems/aerospace2023.json"));
+  SweepOptions options;
+  options.shard_index = 1;
+  options.shard_count = 3;
+  const SweepPlan plan(base, Grid({parse_vary("lmi.M2=0:0.7:8")}, false), options);
+  EXPECT_EQ(plan.indices(), (std::vector<std::size_t>{1, 4, 7}));
+  options.shard_index = 3;
+  EXPECT_THROW(SweepPlan(base, Grid({parse_vary("lmi.M2=0:1:2")}, false), options), InputError);
+}
+
+TEST(SweepCsv, FieldsRoundTripAndQuote) {
+  EXPECT_EQ(csv_field(json(nullptr)), "");
+  EXPECT_EQ(csv_field(json(0.1)), "0.1");
+  EXPECT_EQ(csv_field(json("a,b \"c\"")), "\"a,b \"\"c\"\"\"");
+  EXPECT_EQ(parse_csv_line("1,\"a,b \"\"c\"\"\",,x"), (std::vector<std::string>{"1", "a,b \"c\"", "", "x"}));
+}
+
+TEST(SweepMerge, IndexListCompressesRuns) {
+  EXPECT_EQ(index_list({9, 3, 7, 8, 12}), "3, 7-9, 12");
+  EXPECT_EQ(index_list({1, 2, 3}, 1), "1-3");
+  EXPECT_EQ(index_list({1, 3, 5}, 2), "1, 3, ...");
+}
+
+// ------------------------------------------------------------------------------------------
+// The command line
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) out.push_back(line);
+  return out;
+}
+
+// Records of a JSON Lines output without their timing, so that two runs compare equal.
+std::vector<std::string> stable_lines(const std::string& text) {
+  std::vector<std::string> out;
+  for (const std::string& line : lines(text)) out.push_back(without_seconds(json::parse(line)).dump());
+  return out;
+}
+
+class SweepCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = ::testing::TempDir() + "helisynth_sweep_" + std::to_string(getpid()) + "_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::filesystem::remove_all(dir_);
+    ASSERT_TRUE(std::filesystem::create_directories(dir_));
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  CliRun run(const std::string& args) const {
+    const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >'" + path("stdout") + "' 2>'" +
+                            path("stderr") + "'";
+    const int status = std::system(cmd.c_str());
+    CliRun r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(path("stdout"));
+    r.err = slurp(path("stderr"));
+    return r;
+  }
+  std::string dir_;
+};
+
+const std::string kPaper = source("problems/aerospace2023.json");
+const std::string kGrid = " --vary lmi.M1=0.05,0.2 --vary lmi.M2=0.1:0.4:4";
+
+TEST_F(SweepCli, AKeyThatDoesNotExistIsOneLineAndExitTwoBeforeAnySolve) {
+  CliRun r = run("sweep " + kPaper + " --vary lmi.M3=1,2 -o " + path("out.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("'lmi.M3'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("out.jsonl")));
+  r = run("sweep " + kPaper + " --vary lmi.M2=1:2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("1:2"), std::string::npos) << r.err;
+  // No point accepts the value: a usage error, not a file of invalid records.
+  r = run("sweep " + kPaper + " --vary lmi.M2=-1,-2 -o " + path("out.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/lmi/M2"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("out.jsonl")));
+}
+
+TEST_F(SweepCli, ShardsMergeIntoTheSingleSweepAndGapsAndDuplicatesAreNamed) {
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " -j 1 -o " + path("all.jsonl")).code, 0);
+  for (int s = 0; s < 3; ++s) {
+    const std::string shard = std::to_string(s);
+    ASSERT_EQ(run("sweep " + kPaper + kGrid + " --shard " + shard + "/3 -o " + path("s" + shard + ".jsonl")).code, 0);
+  }
+  CliRun r = run("merge " + path("s2.jsonl") + " " + path("s0.jsonl") + " " + path("s1.jsonl") + " -o " +
+                 path("merged.jsonl"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> all = stable_lines(slurp(path("all.jsonl")));
+  ASSERT_EQ(all.size(), 9u);  // header + 8 points
+  EXPECT_EQ(stable_lines(slurp(path("merged.jsonl"))), all);
+
+  r = run("merge " + path("s0.jsonl") + " " + path("s2.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("missing indices 1, 4, 7 of 8"), std::string::npos) << r.err;
+  r = run("merge " + path("s0.jsonl") + " " + path("s1.jsonl") + " " + path("s2.jsonl") + " " + path("s1.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("duplicate indices 1, 4, 7"), std::string::npos) << r.err;
+
+  ASSERT_EQ(run("sweep " + kPaper + " --vary lmi.M2=0.1,0.2 -o " + path("other.jsonl")).code, 0);
+  r = run("merge " + path("s0.jsonl") + " " + path("other.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("another sweep"), std::string::npos) << r.err;
+
+  // CSV from the merge has the sweep's own CSV columns and rows.
+  ASSERT_EQ(run("merge " + path("s0.jsonl") + " " + path("s1.jsonl") + " " + path("s2.jsonl") + " -o " +
+                path("merged.csv")).code, 0);
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + path("all.csv")).code, 0);
+  const std::vector<std::string> a = lines(slurp(path("merged.csv")));
+  const std::vector<std::string> b = lines(slurp(path("all.csv")));
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a[0], b[0]);
+  const std::vector<std::string> columns = parse_csv_line(a[0]);
+  const auto seconds = std::find(columns.begin(), columns.end(), "seconds") - columns.begin();
+  for (std::size_t i = 1; i < a.size(); ++i) {
+    std::vector<std::string> x = parse_csv_line(a[i]), y = parse_csv_line(b[i]);
+    x[static_cast<std::size_t>(seconds)] = y[static_cast<std::size_t>(seconds)] = "";
+    EXPECT_EQ(x, y) << i;
+  }
+}
+
+TEST_F(SweepCli, ResumeSkipsFinishedPointsDropsATornLineAndRefusesAnotherSweep) {
+  for (const std::string ext : {".jsonl", ".csv"}) {
+    const std::string out = path("s" + ext);
+    ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + out).code, 0);
+    const std::vector<std::string> full = lines(slurp(out));
+    ASSERT_EQ(full.size(), 9u);
+    // Interrupted after three points, in the middle of the fourth line.
+    {
+      std::ofstream f(out, std::ios::binary | std::ios::trunc);
+      for (int i = 0; i < 4; ++i) f << full[static_cast<std::size_t>(i)] << "\n";
+      f << full[4].substr(0, 10);
+    }
+    CliRun r = run("sweep " + kPaper + kGrid + " --resume -o " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::vector<std::string> resumed = lines(slurp(out));
+    ASSERT_EQ(resumed.size(), 9u) << ext;
+    // The finished points were not run again: their lines (timings included) are unchanged.
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(resumed[static_cast<std::size_t>(i)], full[static_cast<std::size_t>(i)]);
+    if (ext == ".jsonl") {
+      std::string original;
+      for (const std::string& l : full) original += l + "\n";
+      EXPECT_EQ(stable_lines(slurp(out)), stable_lines(original));
+    }
+    // Nothing left to do: the file stays as it is.
+    ASSERT_EQ(run("sweep " + kPaper + kGrid + " --resume -o " + out).code, 0);
+    EXPECT_EQ(lines(slurp(out)), resumed);
+    // Another grid: refused, file untouched.
+    r = run("sweep " + kPaper + " --vary lmi.M1=0.05,0.2 --vary lmi.M2=0.1:0.5:4 --resume -o " + out);
+    EXPECT_EQ(r.code, 2) << ext;
+    EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+    EXPECT_EQ(lines(slurp(out)), resumed);
+  }
+}
+
+TEST_F(SweepCli, CertificatesOfASweepVerifyAsTheRecordsSay) {
+  // The file's box is (0.35, 0.3, 0.5) rad/s; its replay peaks at |r| = 0.300 (x2).
+  CliRun r = run("sweep " + source("problems/certified.json") +
+                 " --vary lmi.lipschitz.rates.2=0.25,0.5,1.5 --replay -j 2 --certs " + path("certs") + " -o " +
+                 path("s.jsonl"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> out = lines(slurp(path("s.jsonl")));
+  ASSERT_EQ(out.size(), 4u);
+  const json small = json::parse(out[1]), file = json::parse(out[2]), large = json::parse(out[3]);
+  EXPECT_EQ(small["status"], "feasible");
+  EXPECT_EQ(small["error"].get<std::string>().rfind("replay: domain", 0), 0u) << small;
+  EXPECT_EQ(small["replay"]["failure"]["channel"], "r");
+  EXPECT_EQ(file["status"], "feasible");
+  EXPECT_TRUE(file["error"].is_null()) << file;
+  EXPECT_TRUE(file["replay"]["constraints_held"].get<bool>());
+  EXPECT_EQ(large["status"], "infeasible");  // M2 beyond the LMI's limit
+  EXPECT_TRUE(large["replay"].is_null());
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(std::filesystem::exists(path("certs/point-" + std::to_string(i) + ".cert.json")));
+  r = run("verify -q " + path("certs/point-1.cert.json") + " " + path("certs/point-2.cert.json"));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  r = run("verify -q " + path("certs/point-0.cert.json"));
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+}
+
+}  // namespace
+}  // namespace helisynth
