@@ -9,6 +9,7 @@ packages=(
   libvalijson-dev libopenblas0-serial libboost-dev libssl-dev
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
+  slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -14,3 +14,9 @@ foreach(src ${HELISYNTH_TEST_SOURCES})
   add_dependencies(${name} helisynth)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# A real Slurm job-array sweep on a throwaway local cluster (root, slurm-wlm, munge):
+# run alone with `ctest --test-dir build -L slurm`.
+add_test(NAME slurm_array_sweep
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_array_sweep.sh $<TARGET_FILE:helisynth>)
+set_tests_properties(slurm_array_sweep PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE)

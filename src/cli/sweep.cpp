@@ -36,6 +36,7 @@ struct SweepCliOptions {
   std::string shard;
   std::string output;
   bool resume = false;
+  bool check = false;
   std::string certs;
   std::optional<Objective> objective;
   SolverSettings solver;
@@ -238,6 +239,12 @@ int run_sweep_command(const SweepCliOptions& o) {
               << "their error); first: " << first_invalid << "\n";
   }
 
+  if (o.check) {
+    std::cout << "helisynth sweep: " << plan.grid().size() << " points, " << mine.size() << " in this shard, "
+              << invalid << " invalid\n";
+    return kExitOk;
+  }
+
   const bool csv = ends_with(o.output, ".csv");
   const json header = plan.header();
   const std::vector<std::string> columns = csv_columns(header);
@@ -305,6 +312,7 @@ void setup_sweep(CLI::App& app, Runner& run) {
   sub->add_option("--shard", o->shard, "I/N: run only the points with index % N == I (merge joins the shards)");
   sub->add_option("-o,--output", o->output, "Output file (.csv: CSV; else JSON Lines); default stdout");
   sub->add_flag("--resume", o->resume, "Skip the points already in OUT (which must be this sweep's output)");
+  sub->add_flag("--check", o->check, "Check the keys and load every point, print the point count, solve nothing");
   sub->add_option("--certs", o->certs, "Folder for each solved point's certificate (point-<index>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
       "--objective", [o](const Objective& objective) { o->objective = objective; },
