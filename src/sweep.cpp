@@ -2,28 +2,25 @@
 // synthesise() on a thread pool with in-order emission, CSV columns, and the merge of shards.
 #include "helisynth/sweep.hpp"
 
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <exception>
-#include <filesystem>
-#include <fstream>
-#include <map>
-#include <optional>
-#include <sstream>
-#include <thread>
-
 #include <poll.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
 
 #include <Eigen/SVD>
 
@@ -230,8 +227,6 @@ json* resolve(json& doc, const std::string& key, json** parent_out, std::string*
 
 // ------------------------------------------------------------------------------------------
 // Records
-
-json status_name(SolveStatus s) { return json(s); }
 
 double spectral_norm(const Eigen::MatrixXd& m) {
   if (m.size() == 0) return 0.0;
@@ -488,7 +483,7 @@ json SweepPlan::run_point(std::size_t index) const {
     }
     const Synthesis synthesis = synthesise(problem, options_.synthesis);
     const Certificate& cert = synthesis.certificate;
-    record["status"] = status_name(cert.status);
+    record["status"] = json(cert.status);
     record["t"] = cert.t;
     record["gamma"] = cert.decision.gamma;
     record["eps"] = cert.decision.epsilon;
