@@ -4,12 +4,11 @@
 
 #include <poll.h>
 #include <signal.h>
-#include <sys/mman.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -512,14 +511,16 @@ json SweepPlan::run_point(std::size_t index) const {
 
 namespace {
 
-void write_all(int fd, const std::string& text) {
+// send(2) with MSG_NOSIGNAL: a peer that died is an error return, not a SIGPIPE.
+bool send_all(int fd, const std::string& text) {
   std::size_t done = 0;
   while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    const ssize_t n = ::send(fd, text.data() + done, text.size() - done, MSG_NOSIGNAL);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) _exit(3);  // the parent is gone: nothing to report to
+    if (n <= 0) return false;
     done += static_cast<std::size_t>(n);
   }
+  return true;
 }
 
 std::string death_text(int status) {
@@ -528,12 +529,29 @@ std::string death_text(int status) {
   return "status " + std::to_string(status);
 }
 
-// One worker process: its pipe, what is read but not yet a line, the point it runs.
+// A worker process: it reads a position k in `indices` per line and answers "k record".
+[[noreturn]] void worker_main(int fd, const SweepPlan& plan, const std::vector<std::size_t>& indices) {
+  std::string pending;
+  char buffer[256];
+  for (;;) {
+    std::string::size_type eol;
+    while ((eol = pending.find('\n')) == std::string::npos) {
+      const ssize_t got = ::read(fd, buffer, sizeof buffer);
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) _exit(0);  // no more points (or the parent is gone)
+      pending.append(buffer, static_cast<std::size_t>(got));
+    }
+    const std::size_t k = std::stoul(pending.substr(0, eol));
+    pending.erase(0, eol + 1);
+    if (!send_all(fd, std::to_string(k) + " " + plan.run_point(indices[k]).dump() + "\n")) _exit(3);
+  }
+}
+
 struct Worker {
   pid_t pid = -1;
   int fd = -1;
-  std::string pending;
-  std::optional<std::size_t> running;  // position in `indices`
+  std::string pending;                  // read, not yet a whole line
+  std::optional<std::size_t> assigned;  // position in `indices` it was sent
 };
 
 }  // namespace
@@ -546,45 +564,46 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
     for (std::size_t k = 0; k < n; ++k) emit(plan.run_point(indices[k]));
     return;
   }
-  // Points are claimed from a counter in shared memory, so a slow point does not hold up a
-  // static share of the others; each worker reports "S k" before point k and "R k record"
-  // after it on its own pipe.
-  void* shared = ::mmap(nullptr, sizeof(std::atomic<std::size_t>), PROT_READ | PROT_WRITE,
-                        MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-  if (shared == MAP_FAILED) throw std::runtime_error(std::string("mmap: ") + std::strerror(errno));
-  auto* next = new (shared) std::atomic<std::size_t>(0);
+  // The parent hands out one point at a time over each worker's socket, so it always knows
+  // which point a worker holds: a worker that dies costs exactly that point (an error record)
+  // and is replaced, and a slow point holds up no static share of the others.
   std::vector<Worker> workers;
   std::vector<std::optional<json>> done(n);
+  std::size_t next = 0;
 
+  auto assign = [&](Worker& w) {
+    w.assigned.reset();
+    if (next >= n) {
+      ::shutdown(w.fd, SHUT_WR);  // no more points: the worker exits
+      return;
+    }
+    w.assigned = next++;
+    send_all(w.fd, std::to_string(*w.assigned) + "\n");  // a dead worker is noticed on read
+  };
   auto spawn = [&]() {
-    int p[2];
-    if (::pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    int sv[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
+      throw std::runtime_error(std::string("socketpair: ") + std::strerror(errno));
+    }
     std::fflush(nullptr);
     const pid_t pid = ::fork();
     if (pid < 0) {
-      ::close(p[0]);
-      ::close(p[1]);
+      ::close(sv[0]);
+      ::close(sv[1]);
       throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
     }
     if (pid == 0) {
-      ::close(p[0]);
+      ::close(sv[0]);
       for (const Worker& w : workers) ::close(w.fd);
-      for (;;) {
-        const std::size_t k = next->fetch_add(1);
-        if (k >= n) break;
-        write_all(p[1], "S " + std::to_string(k) + "\n");
-        write_all(p[1], "R " + std::to_string(k) + " " + plan.run_point(indices[k]).dump() + "\n");
-      }
-      ::close(p[1]);
-      _exit(0);  // no atexit handlers, no flush of the parent's buffers
+      worker_main(sv[1], plan, indices);
     }
-    ::close(p[1]);
+    ::close(sv[1]);
     Worker w;
     w.pid = pid;
-    w.fd = p[0];
+    w.fd = sv[0];
     workers.push_back(std::move(w));
+    assign(workers.back());
   };
-
   auto stop_all = [&]() {
     for (Worker& w : workers) {
       ::kill(w.pid, SIGTERM);
@@ -593,7 +612,6 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
       ::waitpid(w.pid, &status, 0);
     }
     workers.clear();
-    ::munmap(shared, sizeof(std::atomic<std::size_t>));
   };
 
   try {
@@ -602,12 +620,12 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
     while (emitted < n) {
       std::vector<pollfd> fds;
       for (const Worker& w : workers) fds.push_back({w.fd, POLLIN, 0});
-      if (fds.empty()) throw std::runtime_error("sweep: every worker process ended before the sweep did");
+      if (fds.empty()) throw std::runtime_error("sweep: no worker process left");
       if (::poll(fds.data(), fds.size(), -1) < 0) {
         if (errno == EINTR) continue;
         throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
       }
-      bool respawn = false;
+      std::size_t respawn = 0;
       for (std::size_t i = fds.size(); i-- > 0;) {
         if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
         Worker& w = workers[i];
@@ -620,31 +638,25 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
           while ((eol = w.pending.find('\n')) != std::string::npos) {
             const std::string line = w.pending.substr(0, eol);
             w.pending.erase(0, eol + 1);
-            const auto space = line.find(' ', 2);
-            const std::size_t k = std::stoul(line.substr(2, space == std::string::npos ? std::string::npos : space - 2));
-            if (line[0] == 'S') {
-              w.running = k;
-            } else {
-              done[k] = json::parse(line.substr(space + 1));
-              w.running.reset();
-            }
+            const auto space = line.find(' ');
+            const std::size_t k = std::stoul(line.substr(0, space));
+            done[k] = json::parse(line.substr(space + 1));
+            assign(w);
           }
           continue;
         }
-        // End of the pipe: the worker is done, or it died (a crash inside the solver): its
-        // point becomes an error record and a new worker takes the points left.
+        // End of the socket: the worker finished, or it died (a crash inside the solver).
         int status = 0;
         ::waitpid(w.pid, &status, 0);
         ::close(w.fd);
-        if (w.running) {
-          json record = plan.failed_record(indices[*w.running],
-                                           "the worker process running this point died: " + death_text(status));
-          done[*w.running] = std::move(record);
-          respawn = true;
+        if (w.assigned && !done[*w.assigned]) {
+          done[*w.assigned] = plan.failed_record(indices[*w.assigned],
+                                                 "the worker process running this point died: " + death_text(status));
+          ++respawn;
         }
         workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
       }
-      if (respawn && next->load() < n) spawn();
+      for (; respawn > 0 && next < n; --respawn) spawn();
       while (emitted < n && done[emitted]) {
         const json record = std::move(*done[emitted]);
         done[emitted].reset();

@@ -1,6 +1,7 @@
 // Parameter sweeps: the grid grammar against hand-listed values, dotted keys, records against
 // direct synthesise() calls and the cvxopt reference table, -j 2 against -j 1, --resume,
 // shards + merge against the single sweep, and the CLI's errors.
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -247,6 +248,57 @@ TEST(SweepRecords, TwoWorkersGiveTheSameRecordsAsOne) {
   EXPECT_EQ(invalid, 7u);  // k1 = -1
   EXPECT_GT(feasible, 0u);
   EXPECT_FALSE(a[0]["replay"].is_null());
+}
+
+// The children of this process (the sweep's workers), from /proc/<pid>/stat's ppid field.
+std::vector<pid_t> child_processes() {
+  std::vector<pid_t> children;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string text;
+    std::getline(stat, text);
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(text.substr(close + 2));
+    char state = 0;
+    long ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == static_cast<long>(getpid())) children.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return children;
+}
+
+TEST(SweepRecords, AWorkerThatDiesCostsOnlyItsPoint) {
+  const json base = read_json_file(source("problems/aerospace2023.json"));
+  SweepOptions options;
+  options.jobs = 2;
+  const SweepPlan plan(base, Grid({parse_vary("lmi.M2=0.01:0.5:16")}, false), options);
+  std::vector<json> records;
+  bool killed = false;
+  run_sweep(plan, plan.indices(), [&](const json& r) {
+    records.push_back(r);
+    if (!killed) {
+      const std::vector<pid_t> children = child_processes();
+      ASSERT_FALSE(children.empty());
+      killed = ::kill(children.front(), SIGKILL) == 0;
+    }
+  });
+  EXPECT_TRUE(killed);
+  ASSERT_EQ(records.size(), 16u);
+  std::size_t died = 0;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    EXPECT_EQ(records[i]["index"].get<std::size_t>(), i);
+    if (records[i]["status"] == "error") {
+      ++died;
+      EXPECT_NE(records[i]["error"].get<std::string>().find("died: signal 9"), std::string::npos) << records[i];
+    } else {
+      EXPECT_EQ(records[i]["status"], "infeasible") << records[i];
+    }
+  }
+  // The parent had already sent the killed worker its next point: exactly that one is lost.
+  EXPECT_EQ(died, 1u);
 }
 
 TEST(SweepRecords, ShardsPartitionTheGrid) {
