@@ -4,6 +4,8 @@
 // feasible and the replays really run (the paper's data is infeasible at every M2 with eps = 1,
 // so its "with replay" sweep replays nothing). Report medians:
 //   build/bench/bench_sweep --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <sys/resource.h>
+
 #include <benchmark/benchmark.h>
 
 #include "helisynth/problem.hpp"
@@ -15,6 +17,18 @@ using namespace helisynth;
 
 constexpr std::size_t kPoints = 32;
 
+// CPU seconds of this process and of its waited-for children (the sweep's workers).
+double cpu_seconds() {
+  double total = 0.0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage u{};
+    getrusage(who, &u);
+    total += static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+             1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  }
+  return total;
+}
+
 void run(benchmark::State& state, const std::string& problem, const std::string& vary) {
   const nlohmann::json base = read_json_file(std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + problem);
   SweepOptions options;
@@ -23,6 +37,7 @@ void run(benchmark::State& state, const std::string& problem, const std::string&
   const SweepPlan plan(base, Grid({parse_vary(vary)}, false), options);
   const std::vector<std::size_t> indices = plan.indices();
   std::size_t feasible = 0, replays = 0;
+  const double cpu0 = cpu_seconds();
   for (auto _ : state) {
     feasible = replays = 0;
     run_sweep(plan, indices, [&](const nlohmann::json& r) {
@@ -30,7 +45,10 @@ void run(benchmark::State& state, const std::string& problem, const std::string&
       replays += r.contains("replay") && !r["replay"].is_null();
     });
   }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * indices.size()));
+  const double points = static_cast<double>(state.iterations() * indices.size());
+  state.SetItemsProcessed(static_cast<int64_t>(points));
+  // Workers included: what a point costs in CPU whatever the other load on the machine.
+  state.counters["cpu_ms_per_point"] = 1e3 * (cpu_seconds() - cpu0) / points;
   state.counters["feasible"] = static_cast<double>(feasible);
   state.counters["replayed"] = static_cast<double>(replays);
 }

@@ -17,7 +17,7 @@ fail() { echo "slurm_array_sweep: FAIL: $*" >&2; exit 1; }
 lock=/tmp/helisynth-slurm-test.lock
 last=/tmp/helisynth-slurm-test.last
 exec 9>"$lock"
-flock -w 600 9 || fail "another Slurm test held $lock for 10 minutes"
+flock -w 120 9 || fail "another Slurm test held $lock for 2 minutes"
 if [ -s "$last" ]; then
   stale=$(cat "$last")
   [ -d "$stale" ] && bash "$src/scripts/slurm-local.sh" stop "$stale" >/dev/null 2>&1 || true
