@@ -1,5 +1,5 @@
 // Parameter sweeps: grid grammar, dotted keys into the problem document, points run through
-// synthesise() on a thread pool with in-order emission, CSV columns, and the merge of shards.
+// synthesise() in worker processes with in-order emission, CSV columns, and the merge of shards.
 #include "helisynth/sweep.hpp"
 
 #include <poll.h>

@@ -77,7 +77,7 @@ struct SweepOptions {
 /// digest identifies the sweep, so that --resume and merge refuse a file of another one.
 class SweepPlan {
  public:
-  /// Checks every key against `base` (InputError naming it) and the options (threads >= 1,
+  /// Checks every key against `base` (InputError naming it) and the options (jobs >= 1,
   /// shard_index < shard_count).
   SweepPlan(nlohmann::json base, Grid grid, SweepOptions options);
 
