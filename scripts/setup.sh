@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
   coinor-csdp sdpa
+  slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do

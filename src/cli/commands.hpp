@@ -38,5 +38,7 @@ void setup_simulate(CLI::App& app, Runner& run);
 void setup_export(CLI::App& app, Runner& run);
 void setup_frontier(CLI::App& app, Runner& run);
 void setup_tune(CLI::App& app, Runner& run);
+void setup_sweep(CLI::App& app, Runner& run);
+void setup_merge(CLI::App& app, Runner& run);
 
 }  // namespace helisynth::cli

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   setup_export(app, run);
   setup_frontier(app, run);
   setup_tune(app, run);
+  setup_sweep(app, run);
+  setup_merge(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
