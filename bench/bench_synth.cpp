@@ -16,7 +16,7 @@ namespace {
 using namespace helisynth;
 
 void record(benchmark::State& state, const Lmi& lmi, const SolveResult& r) {
-  state.counters["variables"] = lmi.layout.count;
+  state.counters["variables"] = lmi.variables.count;
   state.counters["newton"] = r.info.newton_iterations;
   state.counters["us_per_newton"] = benchmark::Counter(
       r.info.newton_iterations, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);

@@ -12,14 +12,14 @@ BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, do
       mu_(mu),
       margin_(margin),
       radius_(radius),
-      nx_(lmi.layout.count),
-      nz_(lmi.layout.count + (mode == BarrierMode::Feasibility ? 1 : 0)) {
+      nx_(lmi.variables.count),
+      nz_(lmi.variables.count + (mode == BarrierMode::Feasibility ? 1 : 0)) {
   norm_weight_ = Eigen::VectorXd::Ones(nx_);
   if (!lmi.norm_weight.empty()) norm_weight_ = Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), nx_);
   block_weight_ = lmi.block_weight.empty() ? std::vector<double>(lmi.blocks.size(), 1.0) : lmi.block_weight;
   c_ = Eigen::VectorXd::Zero(nz_);
   if (mode == BarrierMode::Feasibility) c_[nx_] = 1.0;
-  if (mode == BarrierMode::MaxDecay) c_[lmi.layout.gamma] = -1.0;
+  if (mode == BarrierMode::MaxDecay) c_[lmi.variables.gamma] = -1.0;
   chol_.resize(lmi.blocks.size());
   W_.resize(lmi.blocks.size());
   S_.resize(lmi.blocks.size());

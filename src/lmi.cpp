@@ -200,8 +200,8 @@ VariableLayout make_layout(const LmiParams& params) {
 Lmi build_lmi(const LmiParams& params) {
   Lmi lmi;
   lmi.params = params;
-  lmi.layout = make_layout(params);
-  const VariableLayout& L = lmi.layout;
+  lmi.variables = make_layout(params);
+  const VariableLayout& L = lmi.variables;
   const int n = L.n;
 
   lmi.blocks.push_back(build_M(params, L));
@@ -252,7 +252,7 @@ Lmi build_lmi(const LmiParams& params) {
 }
 
 Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x) {
-  const VariableLayout& L = lmi.layout;
+  const VariableLayout& L = lmi.variables;
   const int n = L.n;
   Decision d;
   auto sym = [&](int off) {
@@ -280,7 +280,7 @@ Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x) {
 }
 
 Eigen::VectorXd pack(const Lmi& lmi, const Decision& d) {
-  const VariableLayout& L = lmi.layout;
+  const VariableLayout& L = lmi.variables;
   const int n = L.n;
   Eigen::VectorXd x(L.count);
   auto sym = [&](int off, const Eigen::MatrixXd& S) {

@@ -19,10 +19,10 @@ bool lifted(const AffineBlock& full, const AffineBlock& reduced, int n) {
 }  // namespace
 
 bool is_reducible(const Lmi& lmi) {
-  if (lmi.layout.n < 2 || !lmi.block_weight.empty() || !lmi.norm_weight.empty()) return false;
-  if (lmi.params.channels != lmi.layout.n) return false;
+  if (lmi.variables.n < 2 || !lmi.block_weight.empty() || !lmi.norm_weight.empty()) return false;
+  if (lmi.params.channels != lmi.variables.n) return false;
   const Lmi ref = build_lmi(lmi.params);
-  if (ref.layout.count != lmi.layout.count || ref.blocks.size() != lmi.blocks.size()) return false;
+  if (ref.variables.count != lmi.variables.count || ref.blocks.size() != lmi.blocks.size()) return false;
   for (std::size_t k = 0; k < ref.blocks.size(); ++k) {
     const AffineBlock& a = ref.blocks[k];
     const AffineBlock& b = lmi.blocks[k];
@@ -38,19 +38,19 @@ Lmi reduce_lmi(const Lmi& full) {
   LmiParams p = full.params;
   p.channels = 1;
   Lmi r = build_lmi(p);
-  const int n = full.layout.n;
+  const int n = full.variables.n;
   r.block_weight.resize(r.blocks.size());
   for (std::size_t k = 0; k < r.blocks.size(); ++k)
     r.block_weight[k] = lifted(full.blocks[k], r.blocks[k], n) ? n : 1.0;
   // P1, P2, P3, X, Y occupy the indices before gamma; each stands for n diagonal entries.
-  r.norm_weight.assign(static_cast<std::size_t>(r.layout.count), 1.0);
-  for (int i = 0; i < r.layout.gamma; ++i) r.norm_weight[static_cast<std::size_t>(i)] = n;
+  r.norm_weight.assign(static_cast<std::size_t>(r.variables.count), 1.0);
+  for (int i = 0; i < r.variables.gamma; ++i) r.norm_weight[static_cast<std::size_t>(i)] = n;
   return r;
 }
 
 Eigen::VectorXd lift_primal(const Lmi& full, const Lmi& reduced, const Eigen::VectorXd& x1) {
   const Decision d1 = unpack(reduced, x1);
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(full.layout.n, full.layout.n);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(full.variables.n, full.variables.n);
   Decision d;
   d.P1 = d1.P1(0, 0) * I;
   d.P2 = d1.P2(0, 0) * I;
@@ -64,7 +64,7 @@ Eigen::VectorXd lift_primal(const Lmi& full, const Lmi& reduced, const Eigen::Ve
 
 Eigen::VectorXd reduce_point(const Lmi& full, const Lmi& reduced, const Eigen::VectorXd& x) {
   const Decision d = unpack(full, x);
-  const double n = full.layout.n;
+  const double n = full.variables.n;
   auto mean = [&](const Eigen::MatrixXd& V) { return Eigen::MatrixXd::Constant(1, 1, V.trace() / n); };
   Decision d1;
   d1.P1 = mean(d.P1);
@@ -80,7 +80,7 @@ Eigen::VectorXd reduce_point(const Lmi& full, const Lmi& reduced, const Eigen::V
 std::vector<DualBlock> lift_dual(const Lmi& full, const Lmi& reduced, const std::vector<DualBlock>& Z1) {
   std::vector<DualBlock> out;
   if (Z1.size() != full.blocks.size()) return out;
-  const int n = full.layout.n;
+  const int n = full.variables.n;
   for (std::size_t k = 0; k < full.blocks.size(); ++k) {
     if (!lifted(full.blocks[k], reduced.blocks[k], n)) {
       out.push_back({full.blocks[k].name, Z1[k].Z});

@@ -217,7 +217,7 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
     return out;
   }
 
-  std::size_t nvars = static_cast<std::size_t>(std::max(lmi.layout.count, 0));
+  std::size_t nvars = static_cast<std::size_t>(std::max(lmi.variables.count, 0));
   for (std::size_t k = 0; k < nblocks; ++k) {
     const AffineBlock& blk = lmi.blocks[k];
     const MatrixXd& Zk = Z[k];

@@ -25,7 +25,7 @@ std::string number(double v) {
 }  // namespace
 
 std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
-  const int nx = lmi.layout.count;
+  const int nx = lmi.variables.count;
   const int t_index = nx + 1;  // SDPA numbers variables from 1
   std::vector<SdpaBlock> blocks;
   SdpaBlock diagonal;
@@ -39,7 +39,7 @@ std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
     }
   }
   std::ostringstream out;
-  out << "\"helisynth: feasp program of LMI (31), n = " << lmi.layout.n << ", variables (x, t), x as in "
+  out << "\"helisynth: feasp program of LMI (31), n = " << lmi.variables.n << ", variables (x, t), x as in "
       << "the certificate's variables, t last\"\n";
   const int nblocks = static_cast<int>(blocks.size()) + (diagonal.members.empty() ? 0 : 1) + (options.radius_block ? 1 : 0);
   // Bare numbers on the size lines, the form every SDPA-format reader accepts.

@@ -55,13 +55,13 @@ struct BoundBox {
 };
 
 Eigen::VectorXd norm_weights(const Lmi& lmi) {
-  const Eigen::Index nx = lmi.layout.count;
+  const Eigen::Index nx = lmi.variables.count;
   if (lmi.norm_weight.empty()) return Eigen::VectorXd::Ones(nx);
   return Eigen::Map<const Eigen::VectorXd>(lmi.norm_weight.data(), nx);
 }
 
 BoundBox bound_box(const Lmi& lmi) {
-  const Eigen::Index nx = lmi.layout.count;
+  const Eigen::Index nx = lmi.variables.count;
   BoundBox box;
   box.lo = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
   box.hi = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
@@ -97,7 +97,7 @@ BoundBox bound_box(const Lmi& lmi) {
 // P3 = (eps6 + 1) I, the rest 0, gamma = 1, free eps at the geometric mean of its bounds.
 Eigen::VectorXd initial_point(const Lmi& lmi) {
   Decision d;
-  const int n = lmi.layout.n;
+  const int n = lmi.variables.n;
   for (std::size_t i = 0; i < 6; ++i) {
     const EpsilonSpec& e = lmi.params.epsilon[i];
     d.epsilon[i] = e.free ? std::sqrt(e.min * e.max) : e.value;
@@ -245,7 +245,7 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     BarrierFunction f(lmi, mode, mu, margin, lmi.params.radius);
     const double scale_now =
         mode == BarrierMode::Feasibility ? std::max(1.0, std::abs(out.z[out.z.size() - 1]))
-        : mode == BarrierMode::MaxDecay  ? std::max(1.0, std::abs(out.z[lmi.layout.gamma]))
+        : mode == BarrierMode::MaxDecay  ? std::max(1.0, std::abs(out.z[lmi.variables.gamma]))
                                          : 1.0;
     const bool last = mode == BarrierMode::Centre || f.barrier_degree() * mu <= s.gap_tol * scale_now;
     detail::NewtonOutcome r = engine.minimise(f, out.z, last ? tight : loose);
@@ -313,7 +313,7 @@ std::vector<DualBlock> dual_at(const Lmi& lmi, BarrierFunction& f, const Eigen::
 // c0 = sum_k <Z_k, F_k0> and residuals r_i = sum_k <Z_k, F_ki> in plain floating point.
 std::pair<double, Eigen::VectorXd> dual_values(const Lmi& lmi, const std::vector<DualBlock>& Z) {
   double c0 = 0.0;
-  Eigen::VectorXd r = Eigen::VectorXd::Zero(lmi.layout.count);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(lmi.variables.count);
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     const AffineBlock& b = lmi.blocks[k];
     c0 += Z[k].Z.cwiseProduct(b.F0).sum();
@@ -335,7 +335,7 @@ double radius_estimate(const Lmi& lmi, const std::vector<DualBlock>& Z) {
 // with G l = r, G_ij = sum_k <F_ki, F_kj>. Kept only if every corrected Z_k stays positive
 // definite (checked by Cholesky; the verifier proves it rigorously).
 std::vector<DualBlock> project_dual(const Lmi& lmi, const std::vector<DualBlock>& Z) {
-  const int nv = lmi.layout.count;
+  const int nv = lmi.variables.count;
   const auto [c0, r] = dual_values(lmi, Z);
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nv, nv);
   for (const auto& b : lmi.blocks) {
@@ -412,7 +412,7 @@ Eigen::VectorXd lift_t(const Lmi& lmi, const Eigen::VectorXd& x, double shift) {
 // The phase-1 start of a warm start (x in this system's variables), or empty when it is not
 // strictly inside the hard bounds and the radius.
 Eigen::VectorXd warm_point(const Lmi& lmi, const WarmStart& w) {
-  if (w.x.size() != lmi.layout.count || !w.x.allFinite() || !(w.mu > 0.0)) return {};
+  if (w.x.size() != lmi.variables.count || !w.x.allFinite() || !(w.mu > 0.0)) return {};
   BarrierFunction probe(lmi, BarrierMode::Feasibility, w.mu, 0.0, lmi.params.radius);
   const Eigen::VectorXd z = lift_t(lmi, w.x, std::sqrt(probe.barrier_degree()) * w.mu);
   if (!probe.evaluate(z.data())) return {};
@@ -444,7 +444,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
     p1.outer += outer;
     res.info.warm_started = false;
   }
-  const int nx = lmi.layout.count;
+  const int nx = lmi.variables.count;
   res.x = p1.z.head(nx);
   res.t = p1.z[nx];
   res.t_lower = res.t - p1.gap;
@@ -539,7 +539,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     res.objective = objective;
     res.status = SolveStatus::Infeasible;
     res.t = res.t_lower = std::numeric_limits<double>::max();
-    res.x = Eigen::VectorXd::Zero(lmi.layout.count);
+    res.x = Eigen::VectorXd::Zero(lmi.variables.count);
     for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
       res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
     res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
@@ -556,7 +556,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     WarmStart w;
     if (warm) {
       w = *warm;
-      if (reduce && w.x.size() == lmi.layout.count) w.x = detail::reduce_point(lmi, reduced, w.x);
+      if (reduce && w.x.size() == lmi.variables.count) w.x = detail::reduce_point(lmi, reduced, w.x);
       w.x /= s;
     }
     const WarmStart* wp = warm ? &w : nullptr;
@@ -567,10 +567,10 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
       res.x = detail::lift_primal(lmi, reduced, res.x);
       res.dual = detail::lift_dual(lmi, reduced, res.dual);
       res.info.reduced = true;
-      res.info.message += " (n = 1 symmetry reduction, lifted to n = " + std::to_string(lmi.layout.n) + ")";
+      res.info.message += " (n = 1 symmetry reduction, lifted to n = " + std::to_string(lmi.variables.n) + ")";
     }
   }
-  res.gamma = res.x[lmi.layout.gamma];
+  res.gamma = res.x[lmi.variables.gamma];
   res.lambda_max = block_lambda_max(lmi, res.x);
   res.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;

@@ -91,7 +91,7 @@ TEST(ExportSdpa, ReadBackGivesTheBuildersLmi) {
   params.epsilon[2].max = params.epsilon[5].max = 10.0;
   const Lmi lmi = build_lmi(params);
   const SdpaProblem p = parse(to_sdpa(lmi));
-  const int nx = lmi.layout.count;
+  const int nx = lmi.variables.count;
   ASSERT_EQ(p.m, nx + 1);
   // M, P, P1-eps5, P3-eps6 (n = 2: all matrix blocks), the diagonal block of gamma and the
   // four eps bounds, and the radius block.

@@ -51,7 +51,7 @@ Decision random_decision(std::mt19937& rng, int n, const LmiParams& p) {
 TEST(LmiBuilder, ScalarCaseMatchesHandWrittenMatrix) {
   LmiParams p = params(1);
   Lmi lmi = build_lmi(p);
-  ASSERT_EQ(lmi.layout.count, 6);  // p1, p2, p3, x, y, gamma
+  ASSERT_EQ(lmi.variables.count, 6);  // p1, p2, p3, x, y, gamma
   Decision d;
   d.P1 = Eigen::MatrixXd::Constant(1, 1, 2.0);
   d.P2 = Eigen::MatrixXd::Constant(1, 1, -0.5);
@@ -129,8 +129,8 @@ TEST(LmiBuilder, FreeEpsilonBoundsAreHardOneByOneBlocks) {
   EXPECT_EQ(lmi.blocks[5].name, "eps3-min");
   EXPECT_FALSE(lmi.blocks[5].relaxed);
   EXPECT_FALSE(lmi.blocks[6].relaxed);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(lmi.layout.count);
-  x[lmi.layout.eps[2]] = 1.0;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(lmi.variables.count);
+  x[lmi.variables.eps[2]] = 1.0;
   EXPECT_DOUBLE_EQ(lmi.blocks[5].evaluate(x)(0, 0), 0.25 - 1.0);
   EXPECT_DOUBLE_EQ(lmi.blocks[6].evaluate(x)(0, 0), 1.0 - 4.0);
 }

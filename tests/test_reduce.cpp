@@ -88,7 +88,7 @@ TEST(Reduce, ReducedAndFullAgreeAndBothVerify) {
       EXPECT_EQ(reduced.status == SolveStatus::Feasible, c.feasible) << what;
       EXPECT_EQ(full.status, reduced.status) << what;
       EXPECT_NEAR(reduced.t, full.t, 1e-6) << what;
-      EXPECT_EQ(reduced.x.size(), lmi.layout.count) << what;
+      EXPECT_EQ(reduced.x.size(), lmi.variables.count) << what;
       if (!c.feasible) {
         EXPECT_EQ(reduced.dual.size(), lmi.blocks.size()) << what;
       }

@@ -209,8 +209,8 @@ AffineBlock scalar_block(const char* name, double f0, double f1) {
 // x <= -1 and x >= 1 as the "<= 0" blocks 1 + x and 1 - x.
 Lmi contradictory_bounds() {
   Lmi lmi;
-  lmi.layout.count = 1;
-  lmi.layout.names = {"x"};
+  lmi.variables.count = 1;
+  lmi.variables.names = {"x"};
   lmi.blocks = {scalar_block("x<=-1", 1.0, 1.0), scalar_block("x>=1", 1.0, -1.0)};
   return lmi;
 }
@@ -263,7 +263,7 @@ TEST(ProveInfeasible, MatrixBlockWithOffDiagonalDual) {
   b.F0 = (MatrixXd(2, 2) << 0, 1, 1, 0).finished();
   b.F = {{SymEntry{0, 0, 1.0}, SymEntry{1, 1, -1.0}}};
   Lmi lmi;
-  lmi.layout.count = 1;
+  lmi.variables.count = 1;
   lmi.blocks = {b};
 
   DualProof p = prove_infeasible(lmi, {(MatrixXd(2, 2) << 1, 0.5, 0.5, 1).finished()});
@@ -315,7 +315,7 @@ TEST(ProveInfeasible, MalformedDualNotProven) {
   EXPECT_FALSE(prove_infeasible(contradictory_bounds(), z).proven);
 
   Lmi lmi;
-  lmi.layout.count = 1;
+  lmi.variables.count = 1;
   AffineBlock b;
   b.name = "m";
   b.size = 2;

@@ -22,8 +22,8 @@ namespace {
 // An Lmi made by hand: blocks only, one variable layout entry per scalar.
 Lmi hand_lmi(int nvars) {
   Lmi lmi;
-  lmi.layout.count = nvars;
-  lmi.layout.gamma = 0;  // unused by Feasibility mode
+  lmi.variables.count = nvars;
+  lmi.variables.gamma = 0;  // unused by Feasibility mode
   lmi.params.radius = 1e9;
   return lmi;
 }
@@ -68,7 +68,7 @@ void expect_certified_feasible(const Lmi& lmi, const SolveResult& r) {
   ASSERT_EQ(r.status, SolveStatus::Feasible) << r.info.message;
   const Decision d = unpack(lmi, r.x);
   EXPECT_LT(lambda_max(assemble_M(d, lmi.params)), 0.0);
-  const int n = lmi.layout.n;
+  const int n = lmi.variables.n;
   Eigen::MatrixXd P(2 * n, 2 * n);
   P << d.P1, d.P2, d.P2.transpose(), d.P3;
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(), 0.0);
@@ -300,22 +300,22 @@ TEST(Barrier, WeightedReductionDerivativesMatchFiniteDifferences) {
   }
   // The full barrier at the lifted point: phi_full = phi_reduced (the constant 2 log R is
   // dropped in both), and d phi_full / d V[a,a] = d phi_reduced / d v / n.
-  Eigen::VectorXd zf(full.layout.count + 1);
+  Eigen::VectorXd zf(full.variables.count + 1);
   zf << detail::lift_primal(full, red, x1), z[z.size() - 1];
   detail::BarrierFunction ff(full, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
   ASSERT_TRUE(ff.evaluate(zf.data()));
   EXPECT_NEAR(ff.value(), f0, 1e-12 * std::abs(f0));
   const Eigen::VectorXd gf = ff.gradient();
-  EXPECT_NEAR(gf[full.layout.X], g[red.layout.X] / 3.0, 1e-12);           // X[0,0]
-  EXPECT_NEAR(gf[full.layout.X + 4], g[red.layout.X] / 3.0, 1e-12);       // X[1,1]
-  EXPECT_NEAR(gf[full.layout.gamma], g[red.layout.gamma], 1e-12);
+  EXPECT_NEAR(gf[full.variables.X], g[red.variables.X] / 3.0, 1e-12);           // X[0,0]
+  EXPECT_NEAR(gf[full.variables.X + 4], g[red.variables.X] / 3.0, 1e-12);       // X[1,1]
+  EXPECT_NEAR(gf[full.variables.gamma], g[red.variables.gamma], 1e-12);
   EXPECT_NEAR(gf[gf.size() - 1], g[g.size() - 1], 1e-12);                  // t
 }
 
 TEST(Barrier, OutsideTheDomainIsAnEvaluationError) {
   Lmi lmi = build_lmi(helicopter(0.2, 0.3, false));
   detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, 1.0, 0.0, 1e9);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(lmi.layout.count + 1);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(lmi.variables.count + 1);
   z[z.size() - 1] = -10.0;  // t far below lambda_max of the constant blocks
   EXPECT_FALSE(f.evaluate(z.data()));
 }
@@ -457,7 +457,7 @@ TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
   const SolveResult wrong_size = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{Eigen::VectorXd::Zero(3), 1e-3});
   EXPECT_FALSE(wrong_size.info.warm_started);
   Eigen::VectorXd outside = neighbour.x;
-  outside[lmi.layout.eps[2]] = 2000.0;  // above eps3's max
+  outside[lmi.variables.eps[2]] = 2000.0;  // above eps3's max
   const SolveResult rejected = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{outside, 1e-3});
   EXPECT_FALSE(rejected.info.warm_started);
   EXPECT_EQ(rejected.status, solve_lmi(lmi, Objective::Feasibility).status);

@@ -66,7 +66,7 @@ struct Decision {
 
 struct Lmi {
   LmiParams params;
-  VariableLayout layout;
+  VariableLayout variables;
   std::vector<AffineBlock> blocks;
   // Weights of a symmetry-reduced system (src/reduce.hpp), empty for an ordinary one (all
   // ones): block k counts block_weight[k] times in the log-det barrier, and feasp's radius

@@ -73,7 +73,7 @@ struct SolveResult {
   Objective objective = Objective::Feasibility;
   double t = 0.0;        // feasp's t at the returned point (upper bound on t*)
   double t_lower = 0.0;  // dual lower bound on t* (t - gap)
-  Eigen::VectorXd x;     // decision vector (layout of lmi.layout)
+  Eigen::VectorXd x;     // decision vector (indices of lmi.variables)
   std::vector<double> lambda_max;  // largest eigenvalue of each block at x
   std::vector<DualBlock> dual;     // for infeasible results
   double gamma = 0.0;

@@ -70,7 +70,7 @@ int run_synth(const SynthOptions& o) {
     std::ostringstream log;
     log << std::setprecision(6);
     log << "helisynth synth: " << (problem.name.empty() ? o.problem : problem.name) << "\n"
-        << "  LMI (31): n = " << lmi.layout.n << ", " << lmi.layout.count << " variables, "
+        << "  LMI (31): n = " << lmi.variables.n << ", " << lmi.variables.count << " variables, "
         << lmi.blocks.size() << " blocks, total size " << lmi.total_size() << "\n"
         << "  Lipschitz-type data: M1 = " << problem.lmi.M1 << ", M2 = " << problem.lmi.M2;
     if (problem.lmi.rate_box) {
