@@ -401,6 +401,8 @@ std::string as_clause(std::string text) {
 }
 
 std::optional<Violation> schema_violation(const json& doc) {
+  // valijson and the walker below recurse over the document.
+  require_nesting_depth(doc, kMaxNestingDepth);
   valijson::ValidationResults results;
   if (detail::validate_against_schema(schemas::kProblem, doc, results)) return std::nullopt;
 
@@ -553,6 +555,8 @@ EpsilonSpec read_interval(const json& value, const std::string& path) {
     throw InputError(child(path, "min"), "min " + number_text(object.at("min")) + " > max " +
                                              number_text(object.at("max")));
   }
+  // A box of one point is that number: as a free variable it would have no interior.
+  if (spec.min == spec.max) spec = EpsilonSpec{false, spec.min, 0.0, 0.0};
   return spec;
 }
 
@@ -746,109 +750,6 @@ Gains read_gains(const json& value, int n, const std::string& path) {
   return gains;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Reading text files.
-
-std::string read_text_file(const std::string& path) {
-  const auto fail = [&path](int error) {
-    return InputError("", "cannot read " + path + ": " + std::strerror(error));
-  };
-  errno = 0;
-  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                             &std::fclose);
-  if (!file) throw fail(errno);
-  std::string text;
-  char buffer[1 << 16];
-  std::size_t got = 0;
-  while ((got = std::fread(buffer, 1, sizeof buffer, file.get())) > 0) text.append(buffer, got);
-  // A directory opens fine on Linux and only fails here, with EISDIR.
-  if (std::ferror(file.get())) throw fail(errno);
-  return text;
-}
-
-// Follows the parser's events to know the JSON pointer of the value being read. nlohmann rejects
-// a number literal too large for a double (e.g. 1e400) instead of storing inf, and reports it
-// without a position; this lets the error name the key instead.
-class PointerTracker {
- public:
-  bool on_event(json::parse_event_t event, const json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-        begin_value();
-        frames_.push_back({false, {}, 0});
-        break;
-      case json::parse_event_t::array_start:
-        begin_value();
-        frames_.push_back({true, {}, 0});
-        break;
-      case json::parse_event_t::key:
-        if (!frames_.empty() && parsed.is_string()) frames_.back().key = parsed.get<std::string>();
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        if (!frames_.empty()) frames_.pop_back();
-        break;
-      case json::parse_event_t::value:
-        begin_value();
-        break;
-    }
-    return true;
-  }
-
-  // The pointer of the value the parser was reading when it failed (not yet reported to us).
-  std::string pending_pointer() const {
-    std::string path;
-    for (std::size_t i = 0; i < frames_.size(); ++i) {
-      const Frame& frame = frames_[i];
-      const bool innermost = i + 1 == frames_.size();
-      if (frame.array) {
-        path = child(path, innermost ? frame.count : frame.count - 1);
-      } else {
-        path = child(path, frame.key);
-      }
-    }
-    return path;
-  }
-
- private:
-  struct Frame {
-    bool array;
-    std::string key;
-    std::size_t count;  // array entries begun so far
-  };
-
-  void begin_value() {
-    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
-  }
-
-  std::vector<Frame> frames_;
-};
-
-// "[json.exception.parse_error.101] parse error at line 1, column 9: syntax error ..." becomes
-// " (line 1, column 9): syntax error ...".
-std::string parse_error_detail(const std::string& what) {
-  std::string text = what;
-  if (const std::size_t close = text.find("] ");
-      text.rfind("[json.exception.", 0) == 0 && close != std::string::npos) {
-    text = text.substr(close + 2);
-  }
-  const std::string lead = "parse error at ";
-  if (text.rfind(lead, 0) == 0) {
-    const std::size_t colon = text.find(": ");
-    if (colon != std::string::npos) {
-      return " (" + text.substr(lead.size(), colon - lead.size()) + "): " + text.substr(colon + 2);
-    }
-  }
-  return ": " + text;
-}
-
-std::string quoted_token(const std::string& what) {
-  const std::size_t first = what.find('\'');
-  const std::size_t last = what.rfind('\'');
-  return first != std::string::npos && last > first ? what.substr(first + 1, last - first - 1)
-                                                    : std::string("a number");
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -886,28 +787,8 @@ Problem problem_from_json(const nlohmann::json& doc) {
   return problem;
 }
 
-nlohmann::json read_json_file(const std::string& path) {
-  const std::string text = read_text_file(path);
-  PointerTracker tracker;
-  const json::parser_callback_t callback = [&tracker](int, json::parse_event_t event,
-                                                      json& parsed) {
-    return tracker.on_event(event, parsed);
-  };
-  try {
-    return json::parse(text, callback);
-  } catch (const json::parse_error& e) {
-    throw InputError(
-        "", "malformed JSON at byte " + std::to_string(e.byte) + parse_error_detail(e.what()));
-  } catch (const json::out_of_range& e) {
-    throw InputError(tracker.pending_pointer(),
-                     "number " + quoted_token(e.what()) + " overflows a double (must be finite)");
-  } catch (const json::exception& e) {
-    throw InputError("", std::string("malformed JSON: ") + e.what());
-  }
-}
-
-Problem load_problem_file(const std::string& path) {
-  return problem_from_json(read_json_file(path));
+Problem load_problem_file(const std::string& path, const ReadLimits& limits) {
+  return problem_from_json(read_json_file(path, limits));
 }
 
 // nlohmann's json stores objects in a std::map, so dump() without indent writes keys in sorted

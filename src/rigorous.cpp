@@ -1,9 +1,7 @@
 // Rigorous definiteness and infeasibility proofs of MODEL.md section 7.
 //
 // Everything a proof relies on is either an exact floating-point fact or a quantity bounded
-// in the safe direction by the directed-rounding helpers below. They need IEEE binary64 in
-// round-to-nearest (the default) and no value-changing optimisation (-ffast-math would void
-// the proofs; FMA contraction is harmless: it removes roundings, it never adds any).
+// in the safe direction by the directed-rounding helpers of directed_rounding.hpp.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +13,7 @@
 
 #include "helisynth/lmi.hpp"
 #include "helisynth/verify.hpp"
+#include "directed_rounding.hpp"
 #include "format.hpp"
 
 namespace helisynth {
@@ -23,61 +22,18 @@ namespace {
 using Eigen::Index;
 using Eigen::MatrixXd;
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kUnitRoundoff = 0x1p-53;                             // u
-constexpr double kEta = std::numeric_limits<double>::denorm_min();  // 2^-1074
-// From this magnitude down, the rounding error of a product, quotient or square root may
-// not be representable, so the helpers below widen by one ulp without looking at its sign.
-constexpr double kTiny = 0x1p-900;
+using detail::add_down;
+using detail::add_up;
+using detail::div_down;
+using detail::div_up;
+using detail::gamma_up;
+using detail::kEta;
+using detail::kInf;
+using detail::mul_down;
+using detail::mul_up;
+using detail::sqrt_up;
 
 std::string sci(double v) { return detail::sci6(v); }
-
-double next_up(double x) { return std::nextafter(x, kInf); }
-
-// Directed rounding from round-to-nearest: compute fl(a op b), recover the sign of the exact
-// error with an error-free transformation, and step one ulp only when fl went the wrong way.
-// Exact operations stay exact (1 * 1 - 1 is exactly 0), which the infinite-radius case of
-// prove_infeasible relies on. next_up of a nearest-rounded result is >= the exact value in
-// every case, including gradual underflow, which is why it is the fallback.
-
-double add_up(double a, double b) {
-  const double s = a + b;
-  if (!std::isfinite(s)) return s;
-  const double bv = s - a;
-  const double err = (a - (s - bv)) + (b - bv);  // TwoSum: a + b = s + err exactly
-  return err > 0.0 ? next_up(s) : s;
-}
-double add_down(double a, double b) { return -add_up(-a, -b); }
-
-double mul_up(double a, double b) {
-  const double p = a * b;
-  if (!std::isfinite(p) || a == 0.0 || b == 0.0) return p;
-  if (std::fabs(p) < kTiny) return next_up(p);
-  return std::fma(a, b, -p) > 0.0 ? next_up(p) : p;  // fma gives ab - p exactly here
-}
-double mul_down(double a, double b) { return -mul_up(-a, b); }
-
-double div_up(double a, double b) {  // b finite and nonzero
-  const double q = a / b;
-  if (!std::isfinite(q) || a == 0.0) return q;
-  if (std::fabs(q) < kTiny || std::fabs(a) < kTiny) return next_up(q);
-  const double r = std::fma(-q, b, a);  // a - qb exactly; a/b - q = r/b
-  return (r != 0.0 && ((r > 0.0) == (b > 0.0))) ? next_up(q) : q;
-}
-double div_down(double a, double b) { return -div_up(-a, b); }
-
-double sqrt_up(double x) {
-  const double s = std::sqrt(x);
-  if (!std::isfinite(s) || x <= 0.0) return s;
-  if (x < kTiny) return next_up(s);
-  return std::fma(-s, s, x) > 0.0 ? next_up(s) : s;
-}
-
-/// gamma_k = k u / (1 - k u) (Higham eq. (3.8)), rounded up.
-double gamma_up(Index k) {
-  const double ku = static_cast<double>(k) * kUnitRoundoff;  // exact for k < 2^53
-  return div_up(ku, add_down(1.0, -ku));
-}
 
 /// Upper bound on sum_ij X_ij^2.
 double frobenius_sq_up(const MatrixXd& X) {
@@ -109,6 +65,35 @@ bool cholesky_upper(const MatrixXd& C, MatrixXd& R) {
     R(j, j) = std::sqrt(s);
   }
   return true;
+}
+
+// lambda_min(A_true) <= v^T A_true v / v^T v for any v != 0 (Rayleigh), and
+// v^T A_true v <= fl(v^T B v) + gamma_{2m} |v|^T |B| |v| + |v|^T E_B |v|: v^T (B v) formed as
+// m row sums and one outer sum passes each term v_i b_ij v_j through at most 2m roundings
+// (Higham Lemma 3.1). The two magnitudes have nonnegative terms, so rounding every step up
+// bounds them. Infinite when the bound cannot be formed.
+double rayleigh_upper(const MatrixXd& B, const MatrixXd& EB, const Eigen::VectorXd& v) {
+  const Index m = B.rows();
+  double quad = 0.0, magnitude = 0.0, entry = 0.0;
+  for (Index i = 0; i < m; ++i) {
+    double row = 0.0, row_mag = 0.0, row_err = 0.0;
+    for (Index j = 0; j < m; ++j) {
+      row += B(i, j) * v(j);
+      row_mag = add_up(row_mag, mul_up(std::fabs(B(i, j)), std::fabs(v(j))));
+      row_err = add_up(row_err, mul_up(EB(i, j), std::fabs(v(j))));
+    }
+    quad += v(i) * row;
+    magnitude = add_up(magnitude, mul_up(std::fabs(v(i)), row_mag));
+    entry = add_up(entry, mul_up(std::fabs(v(i)), row_err));
+  }
+  const double numerator = add_up(add_up(quad, mul_up(gamma_up(2 * m), magnitude)), entry);
+  double den_lo = 0.0, den_hi = 0.0;
+  for (Index i = 0; i < m; ++i) {
+    den_lo = add_down(den_lo, mul_down(v(i), v(i)));
+    den_hi = add_up(den_hi, mul_up(v(i), v(i)));
+  }
+  if (!std::isfinite(numerator) || !(den_lo > 0.0) || !std::isfinite(den_hi)) return kInf;
+  return numerator >= 0.0 ? div_up(numerator, den_lo) : div_up(numerator, den_hi);
 }
 
 DefinitenessProof not_proven(std::string detail) {
@@ -148,9 +133,10 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
   const MatrixXd EB = entry_error.selfadjointView<Eigen::Lower>();
   const double entry_term = sqrt_up(frobenius_sq_up(EB));
 
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> eig(B, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> eig(B);
   if (eig.info() != Eigen::Success) return not_proven("eigenvalue estimate did not converge");
   const double lambda_est = eig.eigenvalues()(0);
+  const double upper = rayleigh_upper(B, EB, eig.eigenvectors().col(0));
   if (!(lambda_est > 0.0))
     return not_proven("estimated lambda_min = " + sci(lambda_est) + " is not positive");
 
@@ -185,6 +171,7 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
 
     DefinitenessProof proof;
     proof.shift = c;
+    proof.upper_bound = upper;
     proof.lower_bound = bound;
     const std::string terms = "shift c = " + sci(c) + ", Cholesky rounding " +
                               sci(cholesky_term) + ", shift rounding " + sci(shift_term) +
@@ -208,12 +195,27 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
 // With c0 > 0 that is impossible for |x|_inf < c0 / sum|r_i|; at |x|_inf = c0 / sum|r_i| it is
 // impossible when every F_k(x) is negative definite (then some <Z_k, F_k(x)> < 0, as Z != 0).
 // c0 and the r_i are bounded with directed rounding, so radius is a proven value.
-DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
+//
+// When F_k0 and the F_ki were formed with rounding (F0_error[k] bounds |F_k0,true - F_k0|
+// entrywise, coefficient_rtol bounds |F_ki,true - F_ki| / |F_ki| entrywise), the same
+// inequality holds for the true data with c0 lowered by sum_k <|Z_k|, F0_error[k]> and each
+// |r_i| raised by coefficient_rtol sum_k <|Z_k|, |F_ki|>.
+DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
+                           const std::vector<MatrixXd>& F0_error, double coefficient_rtol) {
   DualProof out;
   const std::size_t nblocks = lmi.blocks.size();
   if (Z.size() != nblocks) {
     out.detail = std::to_string(Z.size()) + " dual matrices for " + std::to_string(nblocks) +
                  " blocks";
+    return out;
+  }
+  if (!F0_error.empty() && F0_error.size() != nblocks) {
+    out.detail = std::to_string(F0_error.size()) + " F0 error bounds for " +
+                 std::to_string(nblocks) + " blocks";
+    return out;
+  }
+  if (!(coefficient_rtol >= 0.0) || !std::isfinite(coefficient_rtol)) {
+    out.detail = "coefficient_rtol must be finite and >= 0";
     return out;
   }
 
@@ -230,6 +232,13 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
     }
     if (!Zk.allFinite() || !blk.F0.allFinite()) {
       out.detail = where + ": non-finite entry in Z or F0";
+      return out;
+    }
+    if (!F0_error.empty() &&
+        (F0_error[k].rows() != sz || F0_error[k].cols() != sz || !F0_error[k].allFinite() ||
+         (F0_error[k].array() < 0.0).any())) {
+      out.detail = where + ": F0 error bound is not a finite nonnegative " + std::to_string(sz) +
+                   "x" + std::to_string(sz) + " matrix";
       return out;
     }
     for (const auto& Fi : blk.F)
@@ -256,18 +265,26 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
     }
   }
 
-  // c0 = sum_k <Z_k, F_k0>, rounded down.
+  // c0 = sum_k <Z_k, F_k0> - sum_k <|Z_k|, F0_error[k]>, rounded down; and the trace of the
+  // relaxed blocks' Z_k, rounded up.
   double c0 = 0.0;
+  double trace = 0.0;
   for (std::size_t k = 0; k < nblocks; ++k) {
     const MatrixXd& F0 = lmi.blocks[k].F0;
     for (Index j = 0; j < F0.cols(); ++j)
-      for (Index i = 0; i < F0.rows(); ++i) c0 = add_down(c0, mul_down(Z[k](i, j), F0(i, j)));
+      for (Index i = 0; i < F0.rows(); ++i) {
+        c0 = add_down(c0, mul_down(Z[k](i, j), F0(i, j)));
+        if (!F0_error.empty()) c0 = add_down(c0, -mul_up(std::fabs(Z[k](i, j)), F0_error[k](i, j)));
+      }
+    if (lmi.blocks[k].relaxed)
+      for (Index i = 0; i < F0.rows(); ++i) trace = add_up(trace, Z[k](i, i));
   }
+  out.relaxed_trace_upper = trace;
 
   // r_i = sum_k <Z_k, F_ki> enclosed in [lo, hi]; |r_i| <= max(|lo|, |hi|).
   double residual = 0.0;
   for (std::size_t i = 0; i < nvars; ++i) {
-    double lo = 0.0, hi = 0.0;
+    double lo = 0.0, hi = 0.0, slack = 0.0;
     for (std::size_t k = 0; k < nblocks; ++k) {
       const AffineBlock& blk = lmi.blocks[k];
       if (i >= blk.F.size()) continue;
@@ -275,9 +292,11 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
         const double z = Z[k](e.row, e.col);
         lo = add_down(lo, mul_down(z, e.value));
         hi = add_up(hi, mul_up(z, e.value));
+        if (coefficient_rtol > 0.0) slack = add_up(slack, mul_up(std::fabs(z), std::fabs(e.value)));
       }
     }
-    residual = add_up(residual, std::max(std::fabs(lo), std::fabs(hi)));
+    residual = add_up(residual, add_up(std::max(std::fabs(lo), std::fabs(hi)),
+                                       mul_up(coefficient_rtol, slack)));
   }
 
   out.objective_lower = c0;

@@ -4,7 +4,10 @@
 // LMI (31) is rebuilt from the problem and the stored variables, and its definiteness is proven
 // by prove_positive_definite with an entrywise bound on the rounding of forming it; an
 // infeasibility certificate is re-proven by prove_infeasible against the LMI rebuilt from the
-// problem. A wrong certificate yields failed checks; only an unreadable one throws.
+// problem, with the rounding of forming F_k0 bounded. What the solver reported is then checked
+// against those proven bounds where they determine it (t, lambda_max), and labelled as not
+// proven where they do not (the objective's optimality, the solver section). A wrong
+// certificate yields failed checks; only an unreadable one throws.
 #include "helisynth/verify.hpp"
 
 #include <algorithm>
@@ -13,6 +16,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -23,7 +27,9 @@
 #include "helisynth/error.hpp"
 #include "json_schema.hpp"
 #include "helisynth/lmi.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/schemas_embedded.hpp"
+#include "directed_rounding.hpp"
 #include "format.hpp"
 
 namespace helisynth {
@@ -33,12 +39,25 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using nlohmann::json;
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kUnitRoundoff = 0x1p-53;                           // u
-constexpr double kEta = std::numeric_limits<double>::denorm_min();  // 2^-1074
+using detail::add_down;
+using detail::add_up;
+using detail::div_down;
+using detail::kEta;
+using detail::kInf;
+using detail::kUnitRoundoff;
+using detail::mul_down;
+using detail::mul_up;
+using detail::next_up;
+using detail::sqrt_up;
+
 // The replay is deterministic (fixed-step RK4, same inputs, same code); this only absorbs a
 // different compiler's contraction of a multiply-add.
 constexpr double kReplayRtol = 1e-9;
+// What the solver reported (lambda_max, t) was computed in floating point by another route
+// (the affine builder, another eigensolver): it may sit outside the proven enclosure by that
+// route's rounding, a few ulps of the block's largest entry. 1e-8 of it is far above that and
+// far below any difference that matters.
+constexpr double kReportedRtol = 1e-8;
 
 std::string sci(double v) { return detail::sci3(v); }
 
@@ -58,8 +77,6 @@ std::string vec_text(const std::vector<double>& v) {
   return s + "]";
 }
 
-// For x >= 0 the nearest double is below next_up(nearest) >= x, also under gradual underflow.
-double next_up(double x) { return std::nextafter(x, kInf); }
 
 class Checks {
  public:
@@ -216,16 +233,25 @@ void check_epsilon(const Decision& d, const LmiParams& params, Checks& out) {
   out.add("epsilon", bad.empty(), bad.empty() ? "eps = " + vec_text(eps) : bad);
 }
 
-// gamma_k = k u / (1 - k u), rounded up: 1 - k u is exact for small k, the quotient is not.
-double gamma_up(int k) {
-  const double ku = k * kUnitRoundoff;
-  return next_up(ku / (1.0 - ku));
+double gamma_up(int k) { return detail::gamma_up(k); }
+
+// Proven enclosure [lo, hi] of lambda_max(F_k) of one block at the certificate's point, and the
+// scale (largest entry, at least 1) its reported value is compared at.
+struct Enclosure {
+  double lo = -kInf, hi = kInf, scale = 1.0;
+};
+using Enclosures = std::vector<std::pair<std::string, Enclosure>>;
+
+// F_k = -A with lambda_min(A) proven in [lower_bound, upper_bound].
+Enclosure enclosure_of(const DefinitenessProof& p, const MatrixXd& A) {
+  return {-p.upper_bound, -p.lower_bound, std::max(1.0, A.cwiseAbs().maxCoeff())};
 }
 
 // `claim` is what definiteness of A means ("M(x) < 0 of (31)"), `margin` what the proven lower
 // bound on lambda_min(A) bounds ("-lambda_max(M)").
-void report_definite(const std::string& name, const std::string& claim, const std::string& margin,
-                     const MatrixXd& A, const MatrixXd& err, Checks& out) {
+DefinitenessProof report_definite(const std::string& name, const std::string& claim,
+                                  const std::string& margin, const MatrixXd& A,
+                                  const MatrixXd& err, Checks& out) {
   const DefinitenessProof p = prove_positive_definite(A, err);
   if (p.proven) {
     out.add(name, true,
@@ -234,9 +260,10 @@ void report_definite(const std::string& name, const std::string& claim, const st
   } else {
     out.add(name, false, claim + " not proven: " + p.detail);
   }
+  return p;
 }
 
-void check_lmi_M(const Decision& d, const LmiParams& params, Checks& out) {
+void check_lmi_M(const Decision& d, const LmiParams& params, Checks& out, Enclosures& enc) {
   const MatrixXd A = -assemble_M(d, params);  // negation is exact
   // Rounding of forming M. Every entry is a floating-point sum, left to right from an exact
   // 0 + t1, of at most 5 terms (the Pi11 and Pi22 diagonals: two entries of X or P2, eps3 M1,
@@ -253,22 +280,25 @@ void check_lmi_M(const Decision& d, const LmiParams& params, Checks& out) {
   MatrixXd err(mag.rows(), mag.cols());
   for (Index j = 0; j < mag.cols(); ++j)
     for (Index i = 0; i < mag.rows(); ++i) err(i, j) = next_up(next_up(g6 * mag(i, j)) + kEta);
-  report_definite("lmi-M", "M(x) < 0 of (31), i.e. -M(x) > 0", "-lambda_max(M)", A, err, out);
+  const DefinitenessProof p =
+      report_definite("lmi-M", "M(x) < 0 of (31), i.e. -M(x) > 0", "-lambda_max(M)", A, err, out);
+  if (p.proven) enc.push_back({"M", enclosure_of(p, A)});
 }
 
-void check_lmi_P(const Decision& d, Checks& out) {
+void check_lmi_P(const Decision& d, Checks& out, Enclosures& enc) {
   const Index n = d.P1.rows();
   MatrixXd P(2 * n, 2 * n);
   P << d.P1, d.P2, d.P2.transpose(), d.P3;  // exact copies: no entry error
-  report_definite("lmi-P", "[[P1, P2], [P2^T, P3]] > 0 (Theorem 1)", "lambda_min(P)", P,
-                  MatrixXd::Zero(2 * n, 2 * n), out);
+  const DefinitenessProof p = report_definite("lmi-P", "[[P1, P2], [P2^T, P3]] > 0 (Theorem 1)",
+                                              "lambda_min(P)", P, MatrixXd::Zero(2 * n, 2 * n), out);
+  if (p.proven) enc.push_back({"P", enclosure_of(p, P)});
 }
 
 // S - eps I > 0 (eq. (30)). Only the diagonal is computed: one subtraction, which rounds by at
 // most u |s - eps| <= u (|s| + |eps|) (exact under gradual underflow), plus at most u |eps| for
 // reading a fixed eps from its decimal text: u (|s| + 2 |eps|) in all.
-void check_shifted(const std::string& name, const std::string& matrix, const MatrixXd& S,
-                   double eps, Checks& out) {
+void check_shifted(const std::string& name, const std::string& block, const std::string& matrix,
+                   const MatrixXd& S, double eps, Checks& out, Enclosures& enc) {
   const Index n = S.rows();
   MatrixXd A = S;
   MatrixXd err = MatrixXd::Zero(n, n);
@@ -276,12 +306,150 @@ void check_shifted(const std::string& name, const std::string& matrix, const Mat
     A(i, i) = S(i, i) - eps;
     err(i, i) = next_up(kUnitRoundoff * next_up(std::fabs(S(i, i)) + 2.0 * std::fabs(eps)));
   }
-  report_definite(name, matrix + " > 0 (30)", "lambda_min(" + matrix + ")", A, err, out);
+  const DefinitenessProof p =
+      report_definite(name, matrix + " > 0 (30)", "lambda_min(" + matrix + ")", A, err, out);
+  if (p.proven) enc.push_back({block, enclosure_of(p, A)});
 }
 
-void check_gamma(const Decision& d, Checks& out) {
+void check_gamma(const Decision& d, Checks& out, Enclosures& enc) {
   out.add("gamma", d.gamma > 0.0,
           "gamma = " + num(d.gamma) + (d.gamma > 0.0 ? " > 0" : " is not > 0"));
+  enc.push_back({"gamma", {-d.gamma, -d.gamma, std::max(1.0, std::fabs(d.gamma))}});  // exact
+}
+
+// The hard bounds min - eps_i <= 0 and eps_i - max <= 0 of the free multipliers: 1 x 1 blocks
+// of one subtraction each.
+void bound_enclosures(const Decision& d, const LmiParams& params, Enclosures& enc) {
+  for (std::size_t i = 0; i < 6; ++i) {
+    const EpsilonSpec& spec = params.epsilon[i];
+    if (!spec.free) continue;
+    const std::string name = "eps" + std::to_string(i + 1);
+    const double e = d.epsilon[i];
+    enc.push_back({name + "-min", {add_down(spec.min, -e), add_up(spec.min, -e),
+                                   std::max({1.0, std::fabs(spec.min), std::fabs(e)})}});
+    enc.push_back({name + "-max", {add_down(e, -spec.max), add_up(e, -spec.max),
+                                   std::max({1.0, std::fabs(spec.max), std::fabs(e)})}});
+  }
+}
+
+// |x|_2 of the decision vector in build_lmi's packing (P1, P3 upper triangles, P2, X, Y in
+// full, gamma, the free eps), rounded up: every term is a square, so rounding each step up
+// bounds the sum.
+double decision_norm_upper(const Decision& d, const LmiParams& params) {
+  double sq = 0.0;
+  const auto add = [&sq](double v) { sq = add_up(sq, mul_up(v, v)); };
+  const Index n = d.P1.rows();
+  for (const MatrixXd* S : {&d.P1, &d.P3})
+    for (Index i = 0; i < n; ++i)
+      for (Index j = i; j < n; ++j) add((*S)(i, j));
+  for (const MatrixXd* F : {&d.P2, &d.X, &d.Y})
+    for (Index i = 0; i < F->rows(); ++i)
+      for (Index j = 0; j < F->cols(); ++j) add((*F)(i, j));
+  add(d.gamma);
+  for (std::size_t i = 0; i < 6; ++i)
+    if (params.epsilon[i].free) add(d.epsilon[i]);
+  return sqrt_up(sq);
+}
+
+// The problem's claim is about |x|_2 <= radius (feasp's ball): a point outside it proves
+// nothing about that ball, and would let a feasible and an infeasible certificate of the same
+// problem both verify.
+void check_radius(const Decision& d, const LmiParams& params, Checks& out) {
+  const double norm = decision_norm_upper(d, params);
+  const bool ok = norm <= params.radius;
+  out.add("radius", ok,
+          "|x|_2 <= " + sci(norm) + (ok ? " <= " : " exceeds ") + "the problem's radius " +
+              sci(params.radius) + (ok ? "" : ": the point is outside the ball the problem asks about"));
+}
+
+bool within(double reported, const Enclosure& e) {
+  const double tol = kReportedRtol * e.scale;
+  return reported >= e.lo - tol && reported <= e.hi + tol;
+}
+
+// The reported lambda_max of every block against the proven enclosures, and feasp's t.
+void check_reported_feasible(const Certificate& cert, const LmiParams& params,
+                             const Enclosures& enc, Checks& out) {
+  const Lmi lmi = build_lmi(params);
+  std::string bad;
+  if (cert.block_names.size() != lmi.blocks.size()) {
+    bad = std::to_string(cert.block_names.size()) + " blocks reported, the problem's LMI has " +
+          std::to_string(lmi.blocks.size());
+  }
+  double t_floor = -kInf;  // proven lower bound on max over relaxed blocks of lambda_max
+  double t_scale = 1.0;
+  for (std::size_t k = 0; k < lmi.blocks.size() && bad.empty(); ++k) {
+    const AffineBlock& b = lmi.blocks[k];
+    if (cert.block_names[k] != b.name) {
+      bad = "block " + std::to_string(k) + " is reported as '" + cert.block_names[k] +
+            "', the problem's LMI has '" + b.name + "'";
+      break;
+    }
+    const auto it = std::find_if(enc.begin(), enc.end(),
+                                 [&b](const auto& e) { return e.first == b.name; });
+    if (it == enc.end()) continue;  // that block's proof failed: already a failed check
+    const Enclosure& e = it->second;
+    const double reported = cert.lambda_max[k];
+    if (!within(reported, e)) {
+      bad = "reported lambda_max(" + b.name + ") = " + sci6(reported) +
+            " is outside the proven [" + sci6(e.lo) + ", " + sci6(e.hi) + "]";
+    }
+    if (b.relaxed) {
+      t_floor = std::max(t_floor, e.lo);
+      t_scale = std::max(t_scale, e.scale);
+    }
+  }
+  out.add("blocks", bad.empty(),
+          bad.empty() ? "every reported lambda_max lies in its proven enclosure (within " +
+                            sci(kReportedRtol) + " of the block's largest entry)"
+                      : bad);
+
+  // feasp's t bounds every relaxed block from above at the point it was reported for. After
+  // max-decay or analytic-center the point is phase 2's, and t is still phase 1's.
+  std::string t_bad;
+  std::string t_text = "t = " + sci6(cert.t);
+  if (!(cert.t < 0.0)) {
+    t_bad = t_text + " is not < 0, which a feasible claim needs";
+  } else if (cert.objective == Objective::Feasibility) {
+    if (cert.t < t_floor - kReportedRtol * t_scale) {
+      t_bad = t_text + " is below the proven max_k lambda_max(F_k) >= " + sci6(t_floor) +
+              " of the relaxed blocks: F_k(x) <= t I cannot hold";
+    } else {
+      t_text += " >= proven max_k lambda_max(F_k) >= " + sci6(t_floor) + " (relaxed blocks)";
+    }
+  } else {
+    t_text += " < 0 (phase 1's value: the point is the " + std::string(to_string(cert.objective)) +
+              " one, so t is not checked against it)";
+  }
+  if (t_bad.empty() && !(cert.t_lower <= cert.t)) {
+    t_bad = "t_lower = " + sci6(cert.t_lower) + " exceeds t = " + sci6(cert.t);
+  }
+  out.add("t", t_bad.empty(),
+          t_bad.empty() ? t_text + "; t_lower = " + sci6(cert.t_lower) +
+                              " (the solver's dual bound on t*) is not proven"
+                        : t_bad);
+}
+
+void note_unproven(const Certificate& cert, Checks& out) {
+  std::string what;
+  switch (cert.objective) {
+    case Objective::Feasibility:
+      what = "feasibility: only this point's strict feasibility is proven, not that t* is minimal";
+      break;
+    case Objective::MaxDecay:
+      what = "max-decay: optimality of gamma = " + num(cert.decision.gamma) + " is not proven";
+      break;
+    case Objective::AnalyticCenter:
+      what = "analytic-center: centrality of the point is not proven";
+      break;
+  }
+  if (cert.status != SolveStatus::Feasible) {
+    what = std::string(to_string(cert.objective)) + ": not used by an infeasibility proof";
+  }
+  out.add("objective", true, "recorded objective " + what);
+  out.add("solver", true,
+          "solver section (engine, iterations, mu, gap, seconds, message) is informational: not "
+          "checked");
 }
 
 // ||G - R||_F / ||R||_F, with 0/0 = 0.
@@ -335,17 +503,51 @@ void check_gains(const Certificate& cert, double rtol, Checks& out) {
               sci(rtol));
 }
 
-void check_dual(const Certificate& cert, const LmiParams& params, Checks& out) {
+// What a dual proof says about feasp's t: for |x|_2 <= R with F_k(x) <= t I on the relaxed
+// blocks and F_k(x) <= 0 on the hard ones, c0 - R sum |r_i| <= sum_k <Z_k, F_k(x)>
+// <= t sum_relaxed tr(Z_k), so t* >= (c0 - R sum |r_i|) / sum_relaxed tr(Z_k). The recorded t
+// is feasp's value at a point of that ball, an upper bound on t*: below the bound it is false.
+void check_reported_infeasible(const Certificate& cert, const LmiParams& params,
+                               const DualProof& p, Checks& out) {
+  double floor = -kInf;
+  if (p.proven && p.relaxed_trace_upper > 0.0 && std::isfinite(p.relaxed_trace_upper)) {
+    const double slack = p.residual_l1_upper == 0.0 ? 0.0 : mul_up(params.radius, p.residual_l1_upper);
+    const double numerator = add_down(p.objective_lower, -slack);
+    floor = numerator >= 0.0 ? div_down(numerator, p.relaxed_trace_upper)
+                             : -kInf;  // the bound says nothing about t's sign then
+  }
+  std::string bad;
+  std::string text = "t = " + sci6(cert.t);
+  if (std::isfinite(floor)) {
+    if (cert.t < floor) {
+      bad = text + " is below the dual's proven t* >= " + sci6(floor) + " within radius " +
+            sci(params.radius);
+    } else {
+      text += " >= the dual's proven t* >= " + sci6(floor) + " within radius " + sci(params.radius);
+    }
+  } else {
+    text += " (the dual gives no lower bound on t* to check it against)";
+  }
+  if (bad.empty() && !(cert.t_lower <= cert.t)) {
+    bad = "t_lower = " + sci6(cert.t_lower) + " exceeds t = " + sci6(cert.t);
+  }
+  out.add("t", bad.empty(),
+          bad.empty() ? text + "; t_lower = " + sci6(cert.t_lower) +
+                            " and the blocks' lambda_max (at the last iterate) are not proven"
+                      : bad);
+}
+
+std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& params, Checks& out) {
   const Lmi lmi = build_lmi(params);
   if (cert.dual.empty()) {
     out.add("dual", false, "an infeasible certificate must carry the dual matrices Z_k");
-    return;
+    return std::nullopt;
   }
   if (cert.dual.size() != lmi.blocks.size()) {
     out.add("dual", false,
             std::to_string(cert.dual.size()) + " dual blocks, the problem's LMI has " +
                 std::to_string(lmi.blocks.size()));
-    return;
+    return std::nullopt;
   }
   std::vector<MatrixXd> Z;
   double asymmetry = 0.0;
@@ -358,7 +560,7 @@ void check_dual(const Certificate& cert, const LmiParams& params, Checks& out) {
                   std::to_string(z.Z.rows()) + "x" + std::to_string(z.Z.cols()) +
                   ", the problem's LMI has '" + b.name + "' " + std::to_string(b.size) + "x" +
                   std::to_string(b.size));
-      return;
+      return std::nullopt;
     }
     // The proof is run on the symmetric part of Z_k, which is exactly symmetric as computed
     // ((a + b) / 2 and (b + a) / 2 round alike) and is checked in full like any dual point:
@@ -367,67 +569,114 @@ void check_dual(const Certificate& cert, const LmiParams& params, Checks& out) {
     asymmetry = std::max(asymmetry, (z.Z - z.Z.transpose()).cwiseAbs().maxCoeff());
     Z.push_back(sym);
   }
-  const DualProof p = prove_infeasible(lmi, Z);
+  // Rounding of forming F_k0 from the problem's decimal numbers (build_lmi): an entry of F_k0
+  // is a single term (a fixed eps, 1, min_i or -max_i) or the sum of two (M1 eps3 + M1 eps4 and
+  // M2 eps3 + M2 eps4 on the Pi11 and Pi22 diagonals); each term is a product of at most two
+  // numbers read from decimal text, so every term meets at most 4 roundings and
+  // |fl - exact| <= gamma_4 sum |terms|. The terms of one entry have one sign (M1, M2 >= 0 and
+  // eps > 0 by the schema), so sum |terms| = |exact| <= |fl| / (1 - gamma_4), and gamma_5 |fl|
+  // bounds the error; one eta per entry covers a product that underflows. The coefficients of
+  // F_ki are exact small integers or M1, M2 as read (one rounding, at most one addition when
+  // entries are merged): gamma_2 relative.
+  std::vector<MatrixXd> F0_error;
+  const double g5 = gamma_up(5);
+  for (const AffineBlock& b : lmi.blocks) {
+    MatrixXd e(b.size, b.size);
+    for (Index j = 0; j < b.size; ++j)
+      for (Index i = 0; i < b.size; ++i)
+        e(i, j) = b.F0(i, j) == 0.0 ? 0.0 : next_up(next_up(g5 * std::fabs(b.F0(i, j))) + kEta);
+    F0_error.push_back(std::move(e));
+  }
+  const DualProof p = prove_infeasible(lmi, Z, F0_error, gamma_up(2));
   const std::string numbers =
       "sum <Z,F0> >= " + sci6(p.objective_lower) + ", sum |r_i| <= " + sci6(p.residual_l1_upper) +
       ", proven radius " + sci6(p.radius) +
       (asymmetry > 0.0 ? "; Z_k symmetrised, max |Z - Z^T| = " + sci(asymmetry) : std::string());
   if (!p.proven) {
     out.add("dual", false, "infeasibility not proven: " + p.detail + " (" + numbers + ")");
-    return;
+    return p;
   }
   // The claim is "no strictly feasible x with |x|_2 <= R"; |x|_2 <= R implies |x|_inf <= R, so
   // a proof for |x|_inf <= radius covers it when radius >= R.
   if (p.radius >= params.radius) {
     out.add("dual", true,
             numbers + " >= problem radius " + sci(params.radius) +
-                ": no x with |x|_2 <= " + sci(params.radius) + " satisfies LMI (31) strictly");
+                ": infeasible within radius " + sci(params.radius) + " (no x with |x|_2 <= " +
+                sci(params.radius) + " satisfies LMI (31) strictly; the LMI may be feasible "
+                "outside that ball)");
   } else {
     out.add("dual", false,
             "infeasibility proven only within |x|_inf <= " + sci(p.radius) +
                 ", the problem's radius is " + sci(params.radius) + " (" + numbers + ")");
   }
+  return p;
 }
 
-// Recorded replay summary: the fields the comparison needs, or a reason they are unusable.
-struct RecordedReplay {
-  bool constraints_held = false;
-  std::array<double, 4> e1{}, e2{};
-};
-
-std::optional<RecordedReplay> read_recorded(const json& r, std::string& why) {
-  RecordedReplay out;
-  const auto held = r.find("constraints_held");
-  if (held == r.end() || !held->is_boolean()) {
-    why = "recorded replay has no boolean constraints_held";
-    return std::nullopt;
-  }
-  out.constraints_held = held->get<bool>();
-  for (const char* key : {"max_e1_ratio", "max_e2_ratio"}) {
-    const auto v = r.find(key);
-    if (v == r.end() || !v->is_array() || v->size() != 4) {
-      why = std::string("recorded replay has no 4-vector ") + key;
-      return std::nullopt;
-    }
-    auto& dst = std::string(key) == "max_e1_ratio" ? out.e1 : out.e2;
-    for (std::size_t i = 0; i < 4; ++i) {
-      if (!(*v)[i].is_number()) {
-        why = std::string("recorded replay ") + key + "/" + std::to_string(i) + " is not a number";
-        return std::nullopt;
+// The recorded summary against the recomputed one, field by field: every recorded field must be
+// one the replay produces and every produced field must be recorded; integers (step counts),
+// booleans, strings and nulls must be equal, floating-point numbers equal within kReplayRtol
+// relative. Returns the first difference, or "" when they agree. The walk follows the
+// recomputed summary, which is shallow, so a deeply nested recorded value ends it at once.
+std::string replay_difference(const json& recorded, const json& replayed, const std::string& path) {
+  const auto shown = [](const json& v) {
+    std::string text = v.dump(-1, ' ', false, json::error_handler_t::replace);
+    return text.size() > 60 ? text.substr(0, 56) + " ..." : text;
+  };
+  const std::string where = path.empty() ? "/" : path;
+  if (replayed.is_object()) {
+    if (!recorded.is_object()) return where + ": recorded " + shown(recorded) + ", replay gives an object";
+    for (const auto& [key, value] : recorded.items()) {
+      if (!replayed.contains(key)) {
+        return path + "/" + key + ": recorded, but the replay has no such field";
       }
-      dst[i] = (*v)[i].get<double>();
     }
+    for (const auto& [key, value] : replayed.items()) {
+      const auto it = recorded.find(key);
+      if (it == recorded.end()) return path + "/" + key + ": missing from the recorded summary";
+      std::string diff = replay_difference(*it, value, path + "/" + key);
+      if (!diff.empty()) return diff;
+    }
+    return "";
   }
-  return out;
+  if (replayed.is_array()) {
+    if (!recorded.is_array() || recorded.size() != replayed.size()) {
+      return where + ": recorded " + shown(recorded) + ", replay gives " + shown(replayed);
+    }
+    for (std::size_t i = 0; i < replayed.size(); ++i) {
+      std::string diff = replay_difference(recorded[i], replayed[i], path + "/" + std::to_string(i));
+      if (!diff.empty()) return diff;
+    }
+    return "";
+  }
+  if (replayed.is_number_float()) {
+    if (recorded.is_number()) {
+      const double a = recorded.get<double>();
+      const double b = replayed.get<double>();
+      if (a == b || std::fabs(a - b) <= kReplayRtol * std::max(std::fabs(a), std::fabs(b))) return "";
+      return where + ": recorded " + sci6(a) + ", replay gives " + sci6(b) + " (beyond " +
+             sci(kReplayRtol) + " relative)";
+    }
+  } else if (replayed.is_number()) {
+    if (recorded.is_number_integer() && recorded == replayed) return "";
+  } else if (recorded == replayed) {
+    return "";
+  }
+  return where + ": recorded " + shown(recorded) + ", replay gives " + shown(replayed);
 }
 
-bool close(double a, double b) {
-  return std::fabs(a - b) <= kReplayRtol * std::max(std::fabs(a), std::fabs(b));
-}
-
-void check_replay(const Certificate& cert, const Problem& problem, Checks& out) {
+void check_replay(const Certificate& cert, const Problem& problem, bool required, Checks& out) {
   if (!problem.scenario || !problem.controller) {
-    out.add("replay", true, "no scenario: nothing to replay");
+    if (cert.replay) {
+      out.add("replay", false,
+              "the certificate records a replay summary, but the embedded problem has no "
+              "controller and scenario to replay");
+    } else if (required) {
+      out.add("replay", false,
+              "--require-replay: the embedded problem has no controller and scenario, so the "
+              "gains were not replayed (pin the problem file with --problem)");
+    } else {
+      out.add("replay", true, "no scenario: nothing to replay");
+    }
     return;
   }
   SimulationSummary s;
@@ -459,39 +708,23 @@ void check_replay(const Certificate& cert, const Problem& problem, Checks& out) 
              s.failure->reason;
     }
   }
-  std::string why;
-  std::optional<RecordedReplay> rec;
-  if (!cert.replay) {
-    why = "the certificate records no replay summary";
-  } else {
-    rec = read_recorded(*cert.replay, why);
-  }
-  if (rec) {
-    if (rec->constraints_held != s.constraints_held) {
-      why = std::string("recorded constraints_held = ") +
-            (rec->constraints_held ? "true" : "false") + ", replay gives " +
-            (s.constraints_held ? "true" : "false");
-    }
-    for (std::size_t i = 0; i < 4 && why.empty(); ++i) {
-      if (!close(rec->e1[i], s.max_e1_ratio(static_cast<Index>(i))) ||
-          !close(rec->e2[i], s.max_e2_ratio(static_cast<Index>(i)))) {
-        const std::vector<double> r1(rec->e1.begin(), rec->e1.end());
-        const std::vector<double> r2(rec->e2.begin(), rec->e2.end());
-        why = "recorded max ratios " + vec_text(r1) + ", " + vec_text(r2) +
-              " differ from the replay beyond " + sci(kReplayRtol) + " relative";
-      }
-    }
-  }
+  const std::string why = cert.replay
+                              ? replay_difference(*cert.replay, to_json(s), "/replay")
+                              : std::string("the certificate records no replay summary");
   if (!why.empty()) bad += (bad.empty() ? "" : "; ") + why;
-  out.add(
-      "replay", bad.empty(),
-      (bad.empty() ? std::string("every constraint held, recorded summary agrees; ") : bad + "; ") +
-          ratios);
+  out.add("replay", bad.empty(),
+          (bad.empty() ? std::string("every constraint held, every recorded field agrees with "
+                                     "the replay; ")
+                       : bad + "; ") +
+              ratios);
 }
 
 }  // namespace
 
 Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOptions& options) {
+  // Before anything recursive (the schema validator, copies, the digest's serialiser): a deeply
+  // nested value would otherwise exhaust the stack.
+  require_nesting_depth(certificate, kMaxNestingDepth);
   require_certificate_schema(certificate);
   const Certificate cert = certificate_from_json(certificate);
 
@@ -515,20 +748,35 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
     const LmiParams& params = problem->lmi;
     if (cert.status == SolveStatus::Feasible) {
       if (check_variables(cert.decision, params, out)) {
+        Enclosures enc;
         check_epsilon(cert.decision, params, out);
-        check_lmi_M(cert.decision, params, out);
-        check_lmi_P(cert.decision, out);
-        check_shifted("lmi-P1-eps5", "P1 - eps5 I", cert.decision.P1, cert.decision.epsilon[4],
-                      out);
-        check_shifted("lmi-P3-eps6", "P3 - eps6 I", cert.decision.P3, cert.decision.epsilon[5],
-                      out);
-        check_gamma(cert.decision, out);
+        check_radius(cert.decision, params, out);
+        check_lmi_M(cert.decision, params, out, enc);
+        check_lmi_P(cert.decision, out, enc);
+        check_shifted("lmi-P1-eps5", "P1-eps5", "P1 - eps5 I", cert.decision.P1,
+                      cert.decision.epsilon[4], out, enc);
+        check_shifted("lmi-P3-eps6", "P3-eps6", "P3 - eps6 I", cert.decision.P3,
+                      cert.decision.epsilon[5], out, enc);
+        check_gamma(cert.decision, out, enc);
+        bound_enclosures(cert.decision, params, enc);
+        check_reported_feasible(cert, params, enc, out);
         check_gains(cert, options.gain_rtol, out);
-        if (options.replay) check_replay(cert, *problem, out);
+        if (options.replay) check_replay(cert, *problem, options.require_replay, out);
       }
     } else {
-      check_dual(cert, params, out);
+      if (cert.gains.L1.size() != 0 || cert.gains.L2.size() != 0) {
+        out.add("gains", false,
+                "an infeasible certificate must not carry gains (gains must be null): no LMI "
+                "solution certifies them");
+      }
+      const std::optional<DualProof> dual = check_dual(cert, params, out);
+      if (dual) check_reported_infeasible(cert, params, *dual, out);
+      if (options.require_replay) {
+        out.add("replay", false,
+                "--require-replay: an infeasible certificate has no gains to replay");
+      }
     }
+    note_unproven(cert, out);
   }
 
   v.checks = out.take();

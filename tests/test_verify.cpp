@@ -161,9 +161,10 @@ json json_of(const MatrixXd& M) {
   return rows;
 }
 
-const std::vector<std::string> kFeasibleChecks = {"digest",      "problem", "status", "variables",
-                                                  "epsilon",     "lmi-M",   "lmi-P",  "lmi-P1-eps5",
-                                                  "lmi-P3-eps6", "gamma",   "gains",  "replay"};
+const std::vector<std::string> kFeasibleChecks = {
+    "digest", "problem",     "status",      "variables", "epsilon", "radius",
+    "lmi-M",  "lmi-P",       "lmi-P1-eps5", "lmi-P3-eps6", "gamma", "blocks",
+    "t",      "gains",       "replay",      "objective", "solver"};
 
 // ---------------------------------------------------------------------------------------------
 // Feasible certificates.
@@ -218,13 +219,22 @@ TEST(VerifyFeasible, VerdictJsonListsEveryCheck) {
 }
 
 // A relative 1e-6 change of one diagonal entry of P1 keeps every block comfortably definite
-// (margins ~5.7), so the LMI checks still pass: only L1 = P1^-1 X no longer matches.
-TEST(VerifyFeasible, SmallPerturbationOfP1BreaksOnlyTheGains) {
+// (margins ~5.7), so the LMI checks still pass; L1 = P1^-1 X no longer matches, and the
+// reported lambda_max(M) and t (the solver's, at the untampered point) no longer lie in the
+// enclosure proven at the tampered point.
+TEST(VerifyFeasible, SmallPerturbationOfP1BreaksOnlyTheGainsAndTheReportedNumbers) {
   json cert = feasible().certificate;
   cert["variables"]["P1"][0][0] = cert["variables"]["P1"][0][0].get<double>() * (1 + 1e-6);
   const Verdict v = verify(cert);
   EXPECT_FALSE(v.valid);
-  EXPECT_EQ(failed(v), std::set<std::string>{"gains"}) << report(v);
+  EXPECT_EQ(failed(v), (std::set<std::string>{"gains", "blocks", "t"})) << report(v);
+  const MatrixXd M = assemble_M(unpack(build_lmi(problem_from_json(cert["problem"]).lmi),
+                                       pack(build_lmi(problem_from_json(cert["problem"]).lmi),
+                                            certificate_from_json(cert).decision)),
+                                problem_from_json(cert["problem"]).lmi);
+  const double moved = -lambda_min(-M);
+  const double reported = cert["blocks"][0]["lambda_max"].get<double>();
+  EXPECT_GT(std::fabs(moved - reported), 1e-8 * M.cwiseAbs().maxCoeff());
   // L1_00 = X_00 / P1_00 for the diagonal solution of this symmetric problem: relative 1e-6.
   EXPECT_NEAR(number_after(*find(v, "gains"), "|P1^-1 X|_F = "), 0.5e-6, 0.1e-6);
 }
@@ -648,7 +658,8 @@ TEST_F(VerifyCli, RejectedAndUnreadableAmongSeveral) {
   EXPECT_NE(r.err.find("helisynth: error: " + path("unreadable.json") + ": /variables/gamma: "),
             std::string::npos)
       << r.err;
-  EXPECT_NE(r.err.find("helisynth: error: " + path("missing.json") + ": "), std::string::npos)
+  EXPECT_NE(r.err.find("helisynth: error: cannot read " + path("missing.json") + ": "),
+            std::string::npos)
       << r.err;
 
   r = run("verify -q " + path("good.json") + " " + path("bad.json"));

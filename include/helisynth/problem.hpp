@@ -7,6 +7,8 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "helisynth/json_io.hpp"
+
 namespace helisynth {
 
 /// Plant parameters of eq. (1): mass m [kg], gravity g [m/s^2], J = diag(inertia) [kg m^2].
@@ -93,11 +95,8 @@ struct Problem {
 /// Throws InputError naming the JSON pointer of the first offending value.
 Problem problem_from_json(const nlohmann::json& doc);
 
-/// Reads and parses a file (malformed JSON is an InputError with path "" and the byte offset).
-Problem load_problem_file(const std::string& path);
-
-/// Reads any JSON file; InputError on I/O failure or malformed JSON.
-nlohmann::json read_json_file(const std::string& path);
+/// Reads (read_json_file: regular file, size cap, no duplicate keys), validates and converts.
+Problem load_problem_file(const std::string& path, const ReadLimits& limits = {});
 
 /// Canonical serialisation: keys sorted, no whitespace, numbers in shortest round-trip form.
 std::string canonical_serialisation(const nlohmann::json& doc);

@@ -15,6 +15,7 @@ namespace helisynth {
 struct DefinitenessProof {
   bool proven = false;
   double lower_bound = 0.0;  // proven lower bound on lambda_min (valid only if proven)
+  double upper_bound = 0.0;  // proven upper bound on lambda_min (Rayleigh quotient; if proven)
   double shift = 0.0;        // the c used in Cholesky of A - cI
   std::string detail;
 };
@@ -33,13 +34,18 @@ struct DualProof {
   double objective_lower = 0.0;    // proven lower bound on sum_k <Z_k, F_k0>
   double residual_l1_upper = 0.0;  // proven upper bound on sum_i |sum_k <Z_k, F_ki>|
   double radius = 0.0;  // no x with |x|_inf <= radius makes every F_k(x) negative definite
+  double relaxed_trace_upper = 0.0;  // upper bound on sum of tr(Z_k) over the relaxed blocks
   std::string detail;
 };
 
 /// Z[k] (exactly symmetric, size of lmi.blocks[k]) must be exactly zero or proven positive
 /// definite. Proven iff every Z_k passes and objective_lower > 0; radius is infinite when
-/// every residual is exactly zero.
-DualProof prove_infeasible(const Lmi& lmi, const std::vector<Eigen::MatrixXd>& Z);
+/// every residual is exactly zero. `F0_error` (empty: F_k0 exact) bounds entrywise how far the
+/// stored F_k0 may be from the true one; `coefficient_rtol` bounds the relative error of every
+/// stored coefficient entry of F_ki. Both enter the bounds (MODEL.md section 7).
+DualProof prove_infeasible(const Lmi& lmi, const std::vector<Eigen::MatrixXd>& Z,
+                           const std::vector<Eigen::MatrixXd>& F0_error = {},
+                           double coefficient_rtol = 0.0);
 
 struct Check {
   std::string name;
@@ -55,12 +61,15 @@ struct Verdict {
 
 struct VerifyOptions {
   bool replay = true;
+  // A feasible certificate passes only if its closed loop was replayed (the embedded problem
+  // has a controller and a scenario); an infeasible one, which has no gains, fails.
+  bool require_replay = false;
   std::optional<nlohmann::json> problem;  // --problem: must match the embedded one
   double gain_rtol = 1e-8;                // relative tolerance on L1, L2
 };
 
 /// Never throws for a certificate that is wrong; throws InputError only when it cannot be
-/// read at all (missing keys, wrong types).
+/// read at all (nested deeper than kMaxNestingDepth, missing keys, wrong types).
 Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOptions& options);
 
 nlohmann::json to_json(const Verdict& v);

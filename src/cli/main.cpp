@@ -1,5 +1,6 @@
 // helisynth: synthesise and certify observer gains for helicopter output-feedback control.
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -32,7 +33,9 @@ int main(int argc, char** argv) {
   try {
     return run ? run() : kExitBadInput;
   } catch (const helisynth::InputError& e) {
-    std::cerr << "helisynth: error: " << e.what() << "\n";
+    // A file-level error's reason names the file; "/" would suggest a place in a document.
+    std::cerr << "helisynth: error: " << (e.path().empty() ? e.reason() : std::string(e.what()))
+              << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "helisynth: internal error: " << e.what() << "\n";

@@ -86,6 +86,14 @@ ResolvedGains gains_from_certificate(const std::string& file, const Problem& pro
     std::cerr << "simulate: warning: " << file
               << " was issued for a different problem (problem_sha256 differs)\n";
   }
+  // Only a feasibility certificate certifies gains; an infeasible one that carries some is
+  // forged or broken, and verify rejects it.
+  const auto status = cert.find("status");
+  if (status == cert.end() || *status != "feasible") {
+    throw InputError("/status", "the certificate does not claim feasible (status " +
+                                    (status == cert.end() ? std::string("missing") : status->dump()) +
+                                    "): it certifies no gains to replay");
+  }
   const nlohmann::json& gains = member(cert, "gains", "");
   if (gains.is_null()) {
     throw InputError("/gains", "the certificate carries no gains (an infeasible result); "

@@ -64,7 +64,9 @@ int run_synth(const SynthOptions& o) {
       log << "]\n  L1 =\n" << cert.gains.L1 << "\n  L2 =\n" << cert.gains.L2 << "\n";
     }
     if (res.status == SolveStatus::Infeasible)
-      log << "  no strictly feasible point: t* > 0; the certificate carries the dual matrices Z_k\n";
+      log << "  infeasible within radius " << problem.lmi.radius << ": no strictly feasible point with |x|_2 <= "
+          << problem.lmi.radius << " (t* > 0 there; the LMI may be feasible outside); the certificate carries the "
+             "dual matrices Z_k\n";
     if (cert.replay) {
       const nlohmann::json& r = *cert.replay;
       log << "  replay (" << to_string(problem.controller->law) << "): "

@@ -1,8 +1,13 @@
-// `helisynth verify CERT... [--problem PROBLEM] [--no-replay] [--json] [--gain-rtol X] [-q]`:
-// re-proves each certificate independently of the solver that wrote it (issue 3).
+// `helisynth verify CERT... [--problem PROBLEM] [--no-replay | --require-replay] [--json]
+// [--junit FILE] [--gain-rtol X] [--max-input-mb N] [-q]`: re-proves each certificate
+// independently of the solver that wrote it.
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,7 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/verify.hpp"
 
@@ -21,10 +28,106 @@ struct VerifyCliOptions {
   std::vector<std::string> certificates;
   std::string problem;
   bool no_replay = false;
+  bool require_replay = false;
   bool json = false;
   bool quiet = false;
+  std::string junit;
   double gain_rtol = VerifyOptions{}.gain_rtol;
+  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
 };
+
+struct JunitCase {
+  std::string file;
+  Verdict verdict;
+  std::optional<std::string> error;  // unreadable: the error line
+};
+
+// XML 1.0 text: the five entities escaped, control characters other than tab, newline and
+// carriage return (not allowed in XML 1.0) and bytes that are not UTF-8 replaced by '?'.
+std::string xml_escape(const std::string& text) {
+  std::string out;
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned char c = p[i];
+    if (c < 0x80) {
+      switch (c) {
+        case '&': out += "&amp;"; break;
+        case '<': out += "&lt;"; break;
+        case '>': out += "&gt;"; break;
+        case '"': out += "&quot;"; break;
+        case '\'': out += "&apos;"; break;
+        default:
+          out += (c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f
+                     ? '?' : static_cast<char>(c);
+      }
+      ++i;
+      continue;
+    }
+    // A well-formed UTF-8 sequence (no overlong forms, no surrogates, at most U+10FFFF).
+    std::size_t len = 0;
+    unsigned lo = 0x80, hi = 0xbf;
+    if (c >= 0xc2 && c <= 0xdf) len = 2;
+    else if (c >= 0xe0 && c <= 0xef) { len = 3; if (c == 0xe0) lo = 0xa0; if (c == 0xed) hi = 0x9f; }
+    else if (c >= 0xf0 && c <= 0xf4) { len = 4; if (c == 0xf0) lo = 0x90; if (c == 0xf4) hi = 0x8f; }
+    bool ok = len > 0 && i + len <= n;
+    for (std::size_t k = 1; ok && k < len; ++k) {
+      const unsigned b = p[i + k];
+      ok = k == 1 ? (b >= lo && b <= hi) : (b >= 0x80 && b <= 0xbf);
+    }
+    if (ok) {
+      out.append(text, i, len);
+      i += len;
+    } else {
+      out += '?';
+      ++i;
+    }
+  }
+  return out;
+}
+
+// JUnit XML as GitLab, Jenkins and GitHub's test reporters read it (the Jenkins junit-10.xsd
+// structure: testsuites > testsuite > testcase > failure | error). No timestamps or durations,
+// so the report of a run is reproducible.
+std::string junit_report(const std::vector<JunitCase>& cases) {
+  std::size_t failures = 0, errors = 0;
+  for (const JunitCase& c : cases) {
+    if (c.error) {
+      ++errors;
+    } else if (!c.verdict.valid) {
+      ++failures;
+    }
+  }
+  const std::string counts = " tests=\"" + std::to_string(cases.size()) + "\" failures=\"" +
+                             std::to_string(failures) + "\" errors=\"" + std::to_string(errors) +
+                             "\"";
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  x += "<testsuites name=\"helisynth verify\"" + counts + ">\n";
+  x += "  <testsuite name=\"helisynth verify\"" + counts + " skipped=\"0\">\n";
+  for (const JunitCase& c : cases) {
+    const std::string name = xml_escape(c.file);
+    x += "    <testcase classname=\"helisynth.verify\" name=\"" + name + "\"";
+    if (c.error) {
+      x += ">\n      <error type=\"unreadable\" message=\"" + xml_escape(*c.error) + "\"/>\n";
+      x += "    </testcase>\n";
+      continue;
+    }
+    if (c.verdict.valid) {
+      x += "/>\n";
+      continue;
+    }
+    x += ">\n";
+    for (const Check& check : c.verdict.checks) {
+      if (check.passed) continue;
+      x += "      <failure type=\"" + xml_escape(check.name) + "\" message=\"" +
+           xml_escape(check.name + ": " + check.detail) + "\">" + xml_escape(check.detail) +
+           "</failure>\n";
+    }
+    x += "    </testcase>\n";
+  }
+  x += "  </testsuite>\n</testsuites>\n";
+  return x;
+}
 
 // Width of the check-name column: the longest name is "lmi-P1-eps5".
 constexpr std::size_t kNameWidth = 12;
@@ -45,25 +148,35 @@ void print_report(const std::string& file, const Verdict& v, bool quiet) {
   std::cout << text << std::flush;
 }
 
+// "FILE: PATH: REASON", or "FILE: REASON" for a file-level error (which names the file itself).
+std::string error_text(const std::string& file, const InputError& e) {
+  return e.path().empty() ? e.reason() : file + ": " + e.what();
+}
+
 int run_verify(const VerifyCliOptions& o) {
   VerifyOptions options;
   options.replay = !o.no_replay;
+  options.require_replay = o.require_replay;
   options.gain_rtol = o.gain_rtol;
+  ReadLimits limits;
+  limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
   if (!o.problem.empty()) {
     try {
-      options.problem = read_json_file(o.problem);
+      options.problem = read_json_file(o.problem, limits);
     } catch (const InputError& e) {
-      std::cerr << "helisynth: error: " << o.problem << ": " << e.what() << "\n";
+      std::cerr << "helisynth: error: " << error_text(o.problem, e) << "\n";
       return kExitBadInput;
     }
   }
 
   bool any_rejected = false;
   bool any_unreadable = false;
+  std::vector<JunitCase> junit_cases;
   for (const std::string& file : o.certificates) {
     try {
-      const Verdict v = verify_certificate(read_json_file(file), options);
+      const Verdict v = verify_certificate(read_json_file(file, limits), options);
       any_rejected = any_rejected || !v.valid;
+      junit_cases.push_back({file, v, std::nullopt});
       if (o.json) {
         nlohmann::json j = to_json(v);
         j["file"] = file;
@@ -73,7 +186,8 @@ int run_verify(const VerifyCliOptions& o) {
       }
     } catch (const InputError& e) {
       any_unreadable = true;
-      std::cerr << "helisynth: error: " << file << ": " << e.what() << "\n" << std::flush;
+      junit_cases.push_back({file, Verdict{}, error_text(file, e)});
+      std::cerr << "helisynth: error: " << error_text(file, e) << "\n" << std::flush;
       if (o.json) {
         const nlohmann::json j = {{"file", file},
                                   {"valid", false},
@@ -86,8 +200,31 @@ int run_verify(const VerifyCliOptions& o) {
       }
     }
   }
+  if (!o.junit.empty()) {
+    try {
+      write_file_atomically(o.junit, junit_report(junit_cases));
+    } catch (const InputError& e) {
+      std::cerr << "helisynth: error: " << error_text(o.junit, e) << "\n";
+      return kExitBadInput;
+    }
+  }
   if (any_unreadable) return kExitBadInput;
   return any_rejected ? kExitNegative : kExitOk;
+}
+
+// A positive finite number; CLI11's PositiveNumber accepts nan and prints its range as a
+// 300-digit number.
+CLI::Validator positive_finite(const std::string& what) {
+  return CLI::Validator(
+      [what](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || !(v > 0.0)) {
+          return what + " must be a finite number > 0, got " + text;
+        }
+        return std::string();
+      },
+      "POSITIVE");
 }
 
 }  // namespace
@@ -110,6 +247,11 @@ void setup_verify(CLI::App& app, Runner& run) {
       "--json: JSON Lines, one object per certificate (also for a single one):\n"
       "{\"file\", \"valid\", \"status\", \"checks\": [{\"name\", \"passed\", \"detail\"}]}; an\n"
       "unreadable one has \"error\": {\"path\", \"reason\"}, status null and no checks.\n"
+      "--junit FILE: also a JUnit XML report (one testcase per certificate, one failure per\n"
+      "failed check, an error for an unreadable one), written atomically, for CI test reporters.\n"
+      "Checks of what the solver reported: 'radius' (|x|_2 of the point within lmi.radius),\n"
+      "'blocks' (each lambda_max in its proven enclosure), 't' (feasp's t against the proven\n"
+      "blocks or the dual); 'objective' and 'solver' say what is not proven.\n"
       "Exit: 0 every certificate valid, 1 any rejected, 2 any unreadable (the others are\n"
       "still verified) or bad usage.");
   sub->add_option("certificates", o->certificates,
@@ -119,13 +261,23 @@ void setup_verify(CLI::App& app, Runner& run) {
   sub->add_option(
       "--problem", o->problem,
       "Problem file the certificates must be for (its digest must equal the embedded problem's)");
-  sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");
+  CLI::Option* no_replay =
+      sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");
+  sub->add_flag("--require-replay", o->require_replay,
+                "Reject a certificate whose closed loop was not replayed (no controller and "
+                "scenario in its problem, or an infeasible claim): the CI gate for gains")
+      ->excludes(no_replay);
+  sub->add_option("--junit", o->junit, "Also write a JUnit XML report to FILE");
+  sub->add_option("--max-input-mb", o->max_input_mb,
+                  "Refuse input files larger than this many MiB")
+      ->capture_default_str()
+      ->check(positive_finite("--max-input-mb"));
   sub->add_flag("--json", o->json, "JSON Lines on stdout instead of the text report");
   sub->add_option(
          "--gain-rtol", o->gain_rtol,
          "Tolerance on the relative Frobenius error of L1 and L2 against P1^-1 X and P3^-1 Y^T")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_finite("--gain-rtol"));
   sub->add_flag("-q,--quiet", o->quiet, "Text report: only failed checks and the verdict lines");
   sub->callback([o, &run]() { run = [o]() { return run_verify(*o); }; });
 }

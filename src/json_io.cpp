@@ -1,0 +1,262 @@
+// Reading JSON files: what reaches the typed readers is a regular file of bounded size, parsed
+// into a document without duplicate keys and of bounded depth.
+#include "helisynth/json_io.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "helisynth/error.hpp"
+
+namespace helisynth {
+namespace {
+
+using nlohmann::json;
+
+std::string pointer_token(const std::string& key) {
+  std::string out;
+  for (const char c : key) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string file_kind(mode_t mode) {
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+class Fd {
+ public:
+  explicit Fd(int fd) : fd_(fd) {}
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  int get() const { return fd_; }
+
+ private:
+  int fd_;
+};
+
+std::string read_text_file(const std::string& path, const ReadLimits& limits) {
+  const auto fail = [&path](const std::string& why) {
+    return InputError("", "cannot read " + path + ": " + why);
+  };
+  // O_NONBLOCK: opening a FIFO without a writer would otherwise block forever; the file type is
+  // checked on the open descriptor, so nothing can be swapped in between.
+  const Fd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY));
+  if (fd.get() < 0) throw fail(std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) throw fail(std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw fail(std::strerror(EISDIR));
+  if (!S_ISREG(st.st_mode)) {
+    throw fail("not a regular file (" + file_kind(st.st_mode) + "); give a file");
+  }
+  const auto too_large = [&](const std::string& size) {
+    return fail(size + ", over the input limit of " + std::to_string(limits.max_bytes) +
+                " bytes (raise it with --max-input-mb)");
+  };
+  if (static_cast<std::uintmax_t>(st.st_size) > limits.max_bytes) {
+    throw too_large(std::to_string(st.st_size) + " bytes");
+  }
+  std::string text;
+  text.reserve(static_cast<std::size_t>(st.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t got = ::read(fd.get(), buffer, sizeof buffer);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw fail(std::strerror(errno));
+    }
+    if (got == 0) break;
+    text.append(buffer, static_cast<std::size_t>(got));
+    // The file may grow while it is read.
+    if (text.size() > limits.max_bytes) throw too_large("more than " + std::to_string(limits.max_bytes) + " bytes");
+  }
+  return text;
+}
+
+// Follows the parser's events to know the JSON pointer of the value being read, and refuses
+// what the parser would accept silently: a key repeated in one object (nlohmann keeps the last,
+// so a file showing "M1": 0.2 could mean 0.01) and nesting beyond kMaxNestingDepth. nlohmann
+// also rejects a number literal too large for a double (e.g. 1e400) without a position; the
+// pointer lets that error name the key.
+class PointerTracker {
+ public:
+  bool on_event(json::parse_event_t event, const json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        begin_value();
+        open(false);
+        break;
+      case json::parse_event_t::array_start:
+        begin_value();
+        open(true);
+        break;
+      case json::parse_event_t::key:
+        if (!frames_.empty() && parsed.is_string()) {
+          Frame& frame = frames_.back();
+          frame.key = parsed.get<std::string>();
+          if (!frame.keys.insert(frame.key).second) {
+            throw InputError(pending_pointer(), "duplicate key \"" + frame.key +
+                                                    "\" (each key may appear once per object)");
+          }
+        }
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        break;
+      case json::parse_event_t::value:
+        begin_value();
+        break;
+    }
+    return true;
+  }
+
+  // The pointer of the value the parser was reading when it failed (not yet reported to us).
+  std::string pending_pointer() const {
+    std::string path;
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const Frame& frame = frames_[i];
+      const bool innermost = i + 1 == frames_.size();
+      if (frame.array) {
+        path += "/" + std::to_string(innermost ? frame.count : frame.count - 1);
+      } else {
+        path += "/" + pointer_token(frame.key);
+      }
+    }
+    return path;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::string key;
+    std::size_t count;  // array entries begun so far
+    std::unordered_set<std::string> keys;
+  };
+
+  void open(bool array) {
+    if (frames_.size() >= static_cast<std::size_t>(kMaxNestingDepth)) {
+      throw InputError(pending_pointer(), "nested deeper than " +
+                                              std::to_string(kMaxNestingDepth) + " levels");
+    }
+    frames_.push_back({array, {}, 0, {}});
+  }
+
+  void begin_value() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
+  }
+
+  std::vector<Frame> frames_;
+};
+
+// "[json.exception.parse_error.101] parse error at line 1, column 9: syntax error ..." becomes
+// " (line 1, column 9): syntax error ...".
+std::string parse_error_detail(const std::string& what) {
+  std::string text = what;
+  if (const std::size_t close = text.find("] ");
+      text.rfind("[json.exception.", 0) == 0 && close != std::string::npos) {
+    text = text.substr(close + 2);
+  }
+  const std::string lead = "parse error at ";
+  if (text.rfind(lead, 0) == 0) {
+    const std::size_t colon = text.find(": ");
+    if (colon != std::string::npos) {
+      return " (" + text.substr(lead.size(), colon - lead.size()) + "): " + text.substr(colon + 2);
+    }
+  }
+  return ": " + text;
+}
+
+std::string quoted_token(const std::string& what) {
+  const std::size_t first = what.find('\'');
+  const std::size_t last = what.rfind('\'');
+  return first != std::string::npos && last > first ? what.substr(first + 1, last - first - 1)
+                                                    : std::string("a number");
+}
+
+}  // namespace
+
+nlohmann::json parse_json_text(const std::string& text) {
+  // nlohmann stops at a NUL byte as if the text ended there, so whatever follows would be
+  // ignored; no JSON text contains one (inside strings control characters must be escaped).
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    throw InputError("", "NUL byte at byte " + std::to_string(nul + 1) +
+                             " (a JSON text cannot contain one)");
+  }
+  PointerTracker tracker;
+  const json::parser_callback_t callback = [&tracker](int, json::parse_event_t event,
+                                                      json& parsed) {
+    return tracker.on_event(event, parsed);
+  };
+  try {
+    return json::parse(text, callback);
+  } catch (const json::parse_error& e) {
+    throw InputError(
+        "", "malformed JSON at byte " + std::to_string(e.byte) + parse_error_detail(e.what()));
+  } catch (const json::out_of_range& e) {
+    throw InputError(tracker.pending_pointer(),
+                     "number " + quoted_token(e.what()) + " overflows a double (must be finite)");
+  } catch (const json::exception& e) {
+    throw InputError("", std::string("malformed JSON: ") + e.what());
+  }
+}
+
+nlohmann::json read_json_file(const std::string& path, const ReadLimits& limits) {
+  return parse_json_text(read_text_file(path, limits));
+}
+
+void require_nesting_depth(const nlohmann::json& doc, int max_depth) {
+  // Depth-first with an explicit stack of (container, next child) frames.
+  struct Frame {
+    const json* value;
+    std::size_t next;
+    json::const_iterator it;
+  };
+  std::vector<Frame> stack;
+  if (doc.is_structured()) stack.push_back({&doc, 0, doc.cbegin()});
+  while (!stack.empty()) {
+    Frame& top = stack.back();
+    if (top.it == top.value->cend()) {
+      stack.pop_back();
+      continue;
+    }
+    const json& child = *top.it;
+    ++top.it;
+    ++top.next;
+    if (!child.is_structured()) continue;
+    if (static_cast<int>(stack.size()) >= max_depth) {
+      std::string path;
+      for (const Frame& f : stack) {
+        // `next` counts the children already visited, so the current one is next - 1.
+        auto it = f.it;
+        --it;
+        path += "/" + (f.value->is_object() ? pointer_token(it.key()) : std::to_string(f.next - 1));
+      }
+      throw InputError(path, "nested deeper than " + std::to_string(max_depth) + " levels");
+    }
+    stack.push_back({&child, 0, child.cbegin()});
+  }
+}
+
+}  // namespace helisynth
