@@ -5,7 +5,6 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -94,82 +93,6 @@ std::string read_text_file(const std::string& path, const ReadLimits& limits) {
   return text;
 }
 
-// Follows the parser's events to know the JSON pointer of the value being read, and refuses
-// what the parser would accept silently: a key repeated in one object (nlohmann keeps the last,
-// so a file showing "M1": 0.2 could mean 0.01) and nesting beyond kMaxNestingDepth. nlohmann
-// also rejects a number literal too large for a double (e.g. 1e400) without a position; the
-// pointer lets that error name the key.
-class PointerTracker {
- public:
-  bool on_event(json::parse_event_t event, const json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-        begin_value();
-        open(false);
-        break;
-      case json::parse_event_t::array_start:
-        begin_value();
-        open(true);
-        break;
-      case json::parse_event_t::key:
-        if (!frames_.empty() && parsed.is_string()) {
-          Frame& frame = frames_.back();
-          frame.key = parsed.get<std::string>();
-          if (!frame.keys.insert(frame.key).second) {
-            throw InputError(pending_pointer(), "duplicate key \"" + frame.key +
-                                                    "\" (each key may appear once per object)");
-          }
-        }
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        if (!frames_.empty()) frames_.pop_back();
-        break;
-      case json::parse_event_t::value:
-        begin_value();
-        break;
-    }
-    return true;
-  }
-
-  // The pointer of the value the parser was reading when it failed (not yet reported to us).
-  std::string pending_pointer() const {
-    std::string path;
-    for (std::size_t i = 0; i < frames_.size(); ++i) {
-      const Frame& frame = frames_[i];
-      const bool innermost = i + 1 == frames_.size();
-      if (frame.array) {
-        path += "/" + std::to_string(innermost ? frame.count : frame.count - 1);
-      } else {
-        path += "/" + pointer_token(frame.key);
-      }
-    }
-    return path;
-  }
-
- private:
-  struct Frame {
-    bool array;
-    std::string key;
-    std::size_t count;  // array entries begun so far
-    std::unordered_set<std::string> keys;
-  };
-
-  void open(bool array) {
-    if (frames_.size() >= static_cast<std::size_t>(kMaxNestingDepth)) {
-      throw InputError(pending_pointer(), "nested deeper than " +
-                                              std::to_string(kMaxNestingDepth) + " levels");
-    }
-    frames_.push_back({array, {}, 0, {}});
-  }
-
-  void begin_value() {
-    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
-  }
-
-  std::vector<Frame> frames_;
-};
-
 // "[json.exception.parse_error.101] parse error at line 1, column 9: syntax error ..." becomes
 // " (line 1, column 9): syntax error ...".
 std::string parse_error_detail(const std::string& what) {
@@ -195,6 +118,111 @@ std::string quoted_token(const std::string& what) {
                                                     : std::string("a number");
 }
 
+// Builds the document from the parser's SAX events, keeping the JSON pointer of the value being
+// read, and refuses what the parser would accept silently: a key repeated in one object
+// (nlohmann keeps the last, so a file showing "M1": 0.2 could mean 0.01) and nesting beyond
+// kMaxNestingDepth. nlohmann's parser callback would do the same, but its end_object scans the
+// enclosing container for discarded values, which makes an array of n objects cost O(n^2)
+// (200000 {} took 9.4 s); SAX events cost O(1) each.
+class DocumentBuilder : public nlohmann::json_sax<json> {
+ public:
+  json take() { return std::move(root_); }
+
+  bool null() override { return add(json(nullptr)); }
+  bool boolean(bool v) override { return add(json(v)); }
+  bool number_integer(number_integer_t v) override { return add(json(v)); }
+  bool number_unsigned(number_unsigned_t v) override { return add(json(v)); }
+  bool number_float(number_float_t v, const string_t&) override { return add(json(v)); }
+  bool string(string_t& v) override { return add(json(std::move(v))); }
+  bool binary(binary_t& v) override { return add(json::binary(std::move(v))); }
+
+  bool start_object(std::size_t) override { return open(json::object()); }
+  bool start_array(std::size_t) override { return open(json::array()); }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+
+  bool key(string_t& k) override {
+    Frame& frame = frames_.back();
+    frame.key = k;
+    if (frame.value->contains(k)) {
+      throw InputError(pending_pointer(),
+                       "duplicate key \"" + k + "\" (each key may appear once per object)");
+    }
+    return true;
+  }
+
+  bool parse_error(std::size_t, const std::string&,
+                   const nlohmann::detail::exception& e) override {
+    // 406: a number literal too large for a double (e.g. 1e400), reported without a position.
+    if (e.id == 406) {
+      throw InputError(pending_pointer(), "number " + quoted_token(e.what()) +
+                                              " overflows a double (must be finite)");
+    }
+    const auto* parse = dynamic_cast<const json::parse_error*>(&e);
+    throw InputError("", "malformed JSON at byte " + std::to_string(parse ? parse->byte : 0) +
+                             parse_error_detail(e.what()));
+  }
+
+ private:
+  struct Frame {
+    json* value;
+    std::string key;  // objects: the key of the value being read
+  };
+
+  // Places `v` where the parser is and returns where it went.
+  json* place(json&& v) {
+    if (frames_.empty()) {
+      root_ = std::move(v);
+      return &root_;
+    }
+    Frame& frame = frames_.back();
+    if (frame.value->is_array()) {
+      frame.value->push_back(std::move(v));
+      return &frame.value->back();
+    }
+    json& slot = (*frame.value)[frame.key];
+    slot = std::move(v);
+    return &slot;
+  }
+  bool add(json&& v) {
+    place(std::move(v));
+    return true;
+  }
+  bool open(json&& container) {
+    if (frames_.size() >= static_cast<std::size_t>(kMaxNestingDepth)) {
+      throw InputError(pending_pointer(), "nested deeper than " +
+                                              std::to_string(kMaxNestingDepth) + " levels");
+    }
+    json* where = place(std::move(container));
+    frames_.push_back({where, {}});
+    return true;
+  }
+  bool close() {
+    frames_.pop_back();
+    return true;
+  }
+
+  // The pointer of the value the parser is reading (not yet placed).
+  std::string pending_pointer() const {
+    std::string path;
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const Frame& frame = frames_[i];
+      const bool innermost = i + 1 == frames_.size();
+      if (frame.value->is_array()) {
+        // An enclosing array's current entry is its last one; the innermost one's is next.
+        const std::size_t size = frame.value->size();
+        path += "/" + std::to_string(innermost ? size : size - 1);
+      } else {
+        path += "/" + pointer_token(frame.key);
+      }
+    }
+    return path;
+  }
+
+  json root_;
+  std::vector<Frame> frames_;
+};
+
 }  // namespace
 
 nlohmann::json parse_json_text(const std::string& text) {
@@ -204,22 +232,13 @@ nlohmann::json parse_json_text(const std::string& text) {
     throw InputError("", "NUL byte at byte " + std::to_string(nul + 1) +
                              " (a JSON text cannot contain one)");
   }
-  PointerTracker tracker;
-  const json::parser_callback_t callback = [&tracker](int, json::parse_event_t event,
-                                                      json& parsed) {
-    return tracker.on_event(event, parsed);
-  };
+  DocumentBuilder builder;
   try {
-    return json::parse(text, callback);
-  } catch (const json::parse_error& e) {
-    throw InputError(
-        "", "malformed JSON at byte " + std::to_string(e.byte) + parse_error_detail(e.what()));
-  } catch (const json::out_of_range& e) {
-    throw InputError(tracker.pending_pointer(),
-                     "number " + quoted_token(e.what()) + " overflows a double (must be finite)");
+    json::sax_parse(text, &builder);
   } catch (const json::exception& e) {
     throw InputError("", std::string("malformed JSON: ") + e.what());
   }
+  return builder.take();
 }
 
 nlohmann::json read_json_file(const std::string& path, const ReadLimits& limits) {

@@ -374,8 +374,9 @@ TEST(GoodProblems, MixedEpsilonListExplicitObserverQuadraticLaw) {
     EXPECT_EQ(p.lmi.epsilon[i].min, 0.01) << i;
     EXPECT_EQ(p.lmi.epsilon[i].max, 100.0) << i;
   }
-  EXPECT_TRUE(p.lmi.epsilon[4].free);
-  EXPECT_EQ(p.lmi.epsilon[4].min, p.lmi.epsilon[4].max);  // min == max is allowed
+  // min == max is allowed and is that number, fixed (a free variable would have no interior).
+  EXPECT_FALSE(p.lmi.epsilon[4].free);
+  EXPECT_EQ(p.lmi.epsilon[4].value, 0.1);
   EXPECT_EQ(p.lmi.objective, Objective::AnalyticCenter);
   EXPECT_EQ(p.lmi.layout, LmiLayout::Corrected);
   EXPECT_EQ(p.controller->law, Law::Quadratic);
@@ -628,8 +629,14 @@ TEST(Robustness, DeepNestingAnywhereIsAnInputError) {
       EXPECT_EQ(e.path().rfind(place, 0), 0u) << place << ": " << e.what();
     }
   }
+  // The depth cap comes before the schema's "must be an object": it names the first value
+  // nested deeper than kMaxNestingDepth.
   const json top = json::parse(deep_array);
-  EXPECT_EQ(expect_input_error([&] { problem_from_json(top); }).path(), "");
+  const InputError e = expect_input_error([&] { problem_from_json(top); });
+  std::string expected;
+  for (int i = 0; i < kMaxNestingDepth; ++i) expected += "/0";
+  EXPECT_EQ(e.path(), expected);
+  EXPECT_EQ(e.reason(), "nested deeper than " + std::to_string(kMaxNestingDepth) + " levels");
 }
 
 TEST(Robustness, NonObjectDocuments) {

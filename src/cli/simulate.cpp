@@ -89,10 +89,9 @@ ResolvedGains gains_from_certificate(const std::string& file, const Problem& pro
   // Only a feasibility certificate certifies gains; an infeasible one that carries some is
   // forged or broken, and verify rejects it.
   const auto status = cert.find("status");
-  if (status == cert.end() || *status != "feasible") {
-    throw InputError("/status", "the certificate does not claim feasible (status " +
-                                    (status == cert.end() ? std::string("missing") : status->dump()) +
-                                    "): it certifies no gains to replay");
+  if (status != cert.end() && *status != "feasible") {
+    throw InputError("/status", "the certificate claims " + status->dump() +
+                                    ", not \"feasible\": it certifies no gains to replay");
   }
   const nlohmann::json& gains = member(cert, "gains", "");
   if (gains.is_null()) {
