@@ -8,9 +8,11 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -22,6 +24,7 @@
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -140,24 +143,27 @@ class CsvWriter {
  public:
   CsvWriter(std::string path, const Eigen::Vector4d& kb1, const Eigen::Vector4d& kb2)
       : path_(std::move(path)), kb1_(kb1), kb2_(kb2) {
-    std::vector<char> name(path_.begin(), path_.end());
-    const char suffix[] = ".tmp.XXXXXX";
-    name.insert(name.end(), suffix, suffix + sizeof(suffix));
-    const int fd = mkstemp(name.data());
+    // The name is chosen here rather than by mkstemp so that the guard is registered before
+    // the file exists: a SIGINT or SIGTERM at any moment leaves no temporary file behind.
+    std::random_device rd;
+    int fd = -1;
+    for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+      tmp_ = path_ + ".tmp." + std::to_string(getpid()) + "-" + std::to_string(rd());
+      guard_.reset();
+      guard_.emplace(tmp_);
+      fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+      if (fd < 0 && errno != EEXIST) break;
+    }
     if (fd < 0) {
-      throw InputError("", "cannot create a temporary file beside " + path_ + ": " +
+      throw InputError("", "cannot write " + path_ + ": cannot create " + tmp_ + ": " +
                                std::strerror(errno));
     }
-    tmp_.assign(name.data());
-    // mkstemp creates the file 0600; give the result the permissions a plain create would.
-    const mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
     file_ = fdopen(fd, "w");
     if (file_ == nullptr) {
+      const int error = errno;
       ::close(fd);
       std::remove(tmp_.c_str());
-      throw InputError("", "cannot open " + tmp_ + ": " + std::strerror(errno));
+      throw InputError("", "cannot write " + path_ + ": " + std::strerror(error));
     }
     std::fputs(
         "t,h,phi,theta,psi,v,p,q,r,"
@@ -187,12 +193,19 @@ class CsvWriter {
   }
 
   void commit() {
+    errno = 0;
     const bool ok = std::ferror(file_) == 0 && std::fflush(file_) == 0 && fsync(fileno(file_)) == 0;
+    int error = errno;
     const int close_rc = std::fclose(file_);
+    if (close_rc != 0 && error == 0) error = errno;
     file_ = nullptr;
-    if (!ok || close_rc != 0) throw InputError("", "cannot write " + tmp_);
+    if (!ok || close_rc != 0) {
+      throw InputError("", "cannot write " + path_ + ": " +
+                               (error != 0 ? std::strerror(error) : "write error"));
+    }
     if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      throw InputError("", "cannot rename " + tmp_ + " to " + path_ + ": " + std::strerror(errno));
+      throw InputError("", "cannot write " + path_ + ": cannot rename " + tmp_ + " to it: " +
+                               std::strerror(errno));
     }
     committed_ = true;
   }
@@ -206,6 +219,7 @@ class CsvWriter {
   Eigen::Vector4d kb1_, kb2_;
   std::FILE* file_ = nullptr;
   bool committed_ = false;
+  std::optional<detail::TempFileGuard> guard_;  // released after the destructor removed tmp_
 };
 
 std::string vec_text(const Eigen::Vector4d& v) {

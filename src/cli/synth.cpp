@@ -1,4 +1,5 @@
 // helisynth synth: solve LMI (31) for a problem file and write its certificate.
+#include <cstdint>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -21,6 +22,7 @@ struct SynthOptions {
   bool json = false;
   bool quiet = false;
   bool no_replay = false;
+  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
   SolverSettings solver;
 };
 
@@ -38,7 +40,9 @@ std::string default_output(const std::string& problem) {
 }
 
 int run_synth(const SynthOptions& o) {
-  const Problem problem = load_problem_file(o.problem);
+  ReadLimits limits;
+  limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
+  const Problem problem = load_problem_file(o.problem, limits);
   const Objective objective = o.objective.empty() ? problem.lmi.objective : parse_objective(o.objective);
   const Lmi lmi = build_lmi(problem.lmi);
   const SolveResult res = solve_lmi(lmi, objective, o.solver);
@@ -127,6 +131,9 @@ void setup_synth(CLI::App& app, Runner& run) {
   sub->add_option("--gap-tol", o->solver.gap_tol, "Stop when the duality gap m*mu <= gap-tol * max(1,|t|)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_option("--max-input-mb", o->max_input_mb, "Refuse a problem file larger than this many MiB")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1e6));
   sub->add_flag("--verbose-ipopt", o->solver.verbose, "Show Ipopt's iteration log (stderr)");
   sub->callback([o, &run]() { run = [o]() { return run_synth(*o); }; });
 }
