@@ -327,5 +327,66 @@ TEST(ProveInfeasible, MalformedDualNotProven) {
   EXPECT_NE(p.detail.find("symmetric"), std::string::npos) << p.detail;
 }
 
+// --- bounds the verifier compares reported numbers with ----------------------------------
+
+// A with the exact spectrum d (Householder similarity, exact in binary): lambda_min = 2^-20 is
+// bracketed, and the Rayleigh bound is within a few ulps of the norm above it.
+TEST(ProvePositiveDefinite, UpperBoundOnLambdaMinBracketsTheExactValue) {
+  const VectorXd d = spectrum(0x1p-20);
+  const MatrixXd A = exact_spectral(d);
+  ASSERT_TRUE(is_exact_spectral(A, d));
+  const DefinitenessProof p = prove_positive_definite(A, zeros(8));
+  ASSERT_TRUE(p.proven) << p.detail;
+  EXPECT_LE(p.lower_bound, 0x1p-20);
+  EXPECT_GE(p.upper_bound, 0x1p-20);
+  EXPECT_LE(p.upper_bound, 0x1p-20 + 1e-13 * d.maxCoeff());
+}
+
+// The entry error widens the upper bound: for the Rayleigh vector v (unit, any of I's
+// eigenvectors), v^T A_true v <= 1 + e (sum |v_i|)^2 with E = e * ones, and
+// 1 <= (sum |v_i|)^2 <= 8.
+TEST(ProvePositiveDefinite, UpperBoundAccountsForTheEntryError) {
+  const MatrixXd A = MatrixXd::Identity(8, 8);
+  const MatrixXd E = MatrixXd::Constant(8, 8, 1e-3);
+  const DefinitenessProof p = prove_positive_definite(A, E);
+  ASSERT_TRUE(p.proven) << p.detail;
+  EXPECT_LE(p.lower_bound, 1.0 - 8e-3);  // |E|_F = 8e-3
+  EXPECT_GE(p.upper_bound, 1.0 + 1e-3);
+  EXPECT_LE(p.upper_bound, 1.0 + 8e-3 + 1e-12);
+}
+
+// --- rounding of F_k0 and of the coefficients in the dual proof ----------------------------
+
+// x <= -1 + 2^-50 ... as blocks 1 - 2^-50 + x <= 0 and 1 - x <= 0 with Z = (1, 1): exact
+// c0 = 2 - 2^-50, r = 0. If each F_k0 may be off by 1 (absurdly), c0 - 2 < 0: not proven.
+TEST(ProveInfeasible, F0ErrorLowersTheObjective) {
+  Lmi lmi = contradictory_bounds();
+  lmi.blocks[0].F0(0, 0) = 1.0 - 0x1p-50;
+  const std::vector<MatrixXd> small = scalars({0x1p-10, 0x1p-10});
+  DualProof p = prove_infeasible(lmi, scalars({1.0, 1.0}), small);
+  ASSERT_TRUE(p.proven) << p.detail;
+  EXPECT_EQ(p.objective_lower, 2.0 - 0x1p-50 - 0x1p-9);  // exact in binary
+  p = prove_infeasible(lmi, scalars({1.0, 1.0}), scalars({1.0, 1.0}));
+  EXPECT_FALSE(p.proven);
+  EXPECT_EQ(p.objective_lower, -0x1p-50);
+}
+
+// Z = (1, 1) gives r = 1 - 1 = 0 exactly (infinite radius). If every coefficient may be off
+// by 2^-20 relative, |r| <= 2 * 2^-20 and the radius is c0 / 2^-19 = 2 * 2^19 = 2^20.
+TEST(ProveInfeasible, CoefficientErrorBoundsTheRadius) {
+  const DualProof p = prove_infeasible(contradictory_bounds(), scalars({1.0, 1.0}), {}, 0x1p-20);
+  ASSERT_TRUE(p.proven) << p.detail;
+  EXPECT_EQ(p.residual_l1_upper, 0x1p-19);
+  EXPECT_EQ(p.radius, 0x1p20);
+  EXPECT_EQ(p.relaxed_trace_upper, 2.0);
+}
+
+TEST(ProveInfeasible, MalformedRoundingBoundsNotProven) {
+  EXPECT_FALSE(prove_infeasible(contradictory_bounds(), scalars({1.0, 1.0}), scalars({1.0})).proven);
+  EXPECT_FALSE(
+      prove_infeasible(contradictory_bounds(), scalars({1.0, 1.0}), scalars({-1.0, 0.0})).proven);
+  EXPECT_FALSE(prove_infeasible(contradictory_bounds(), scalars({1.0, 1.0}), {}, std::nan("")).proven);
+}
+
 }  // namespace
 }  // namespace helisynth

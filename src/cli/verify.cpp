@@ -148,9 +148,11 @@ void print_report(const std::string& file, const Verdict& v, bool quiet) {
   std::cout << text << std::flush;
 }
 
-// "FILE: PATH: REASON", or "FILE: REASON" for a file-level error (which names the file itself).
+// "FILE: PATH: REASON", "FILE: REASON" for a file-level error, or just the reason when it
+// names the file itself ("cannot read FILE: ...").
 std::string error_text(const std::string& file, const InputError& e) {
-  return e.path().empty() ? e.reason() : file + ": " + e.what();
+  if (!e.path().empty()) return file + ": " + e.what();
+  return e.reason().find(file) != std::string::npos ? e.reason() : file + ": " + e.reason();
 }
 
 int run_verify(const VerifyCliOptions& o) {
