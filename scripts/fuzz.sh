@@ -10,6 +10,7 @@ cd "$(dirname "$0")/.."
 time_per_target="${1:-60}"
 jobs="${FUZZ_BUILD_JOBS:-2}"
 
+bash scripts/setup.sh --fuzz >/dev/null
 if [ ! -f build-fuzz/CMakeCache.txt ]; then
   CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DHELISYNTH_FUZZ=ON -DBUILD_TESTING=OFF -DHELISYNTH_BUILD_BENCH=OFF >/dev/null

@@ -7,9 +7,13 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcli11-dev nlohmann-json3-dev
   libvalijson-dev libopenblas0-serial
-  libgtest-dev libbenchmark-dev
+  libgtest-dev libbenchmark-dev libxml2-utils
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
 )
+# scripts/fuzz.sh only: Debian's libFuzzer.
+if [ "${1:-}" = "--fuzz" ]; then
+  packages+=(clang-14 libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
