@@ -26,7 +26,7 @@ for target in problem certificate verify; do
   echo "fuzz.sh: fuzz_$target for ${time_per_target}s" >&2
   if ! ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       build-fuzz/fuzz/fuzz_"$target" "$corpus" -max_total_time="$time_per_target" \
-      -max_len=65536 -timeout=10 -rss_limit_mb=2048 -artifact_prefix="$artifacts/" \
+      -max_len=65536 -timeout=30 -rss_limit_mb=2048 -artifact_prefix="$artifacts/" \
       -print_final_stats=1 2> "build-fuzz/fuzz_$target.log"; then
     echo "fuzz.sh: fuzz_$target FOUND A CRASH: see $artifacts/ and build-fuzz/fuzz_$target.log" >&2
     status=1

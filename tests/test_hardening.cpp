@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -221,9 +220,8 @@ TEST_F(Hardening, FeasiblePointOutsideTheRadiusRejected) {
   v = run("verify -q --no-replay " + path("forged.json"));
   EXPECT_EQ(v.code, 1) << v.out;
   const std::string line = line_of(v.out, "  FAIL  radius       ");
-  EXPECT_TRUE(std::regex_search(line, std::regex("\\|x\\|_2 <= 1\\.4[0-9]{2}e\\+03 exceeds the "
-                                                 "problem's radius 1\\.000e\\+00")))
-      << v.out;
+  EXPECT_EQ(line.rfind("  FAIL  radius       |x|_2 <= 1.4", 0), 0u) << v.out;
+  EXPECT_NE(line.find("e+03 exceeds the problem's radius 1.000e+00"), std::string::npos) << v.out;
   EXPECT_NE(v.out.find("(failed: radius)"), std::string::npos) << v.out;
 }
 

@@ -147,16 +147,17 @@ class CsvWriter {
     // the file exists: a SIGINT or SIGTERM at any moment leaves no temporary file behind.
     std::random_device rd;
     int fd = -1;
-    for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+    int error = EEXIST;
+    for (int attempt = 0; attempt < 16 && fd < 0 && error == EEXIST; ++attempt) {
       tmp_ = path_ + ".tmp." + std::to_string(getpid()) + "-" + std::to_string(rd());
       guard_.reset();
       guard_.emplace(tmp_);
       fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-      if (fd < 0 && errno != EEXIST) break;
+      error = fd < 0 ? errno : 0;
     }
     if (fd < 0) {
       throw InputError("", "cannot write " + path_ + ": cannot create " + tmp_ + ": " +
-                               std::strerror(errno));
+                               std::strerror(error));
     }
     file_ = fdopen(fd, "w");
     if (file_ == nullptr) {

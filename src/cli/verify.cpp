@@ -1,6 +1,7 @@
 // `helisynth verify CERT... [--problem PROBLEM] [--no-replay | --require-replay] [--json]
 // [--junit FILE] [--gain-rtol X] [--max-input-mb N] [-q]`: re-proves each certificate
 // independently of the solver that wrote it.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -161,7 +162,7 @@ int run_verify(const VerifyCliOptions& o) {
   options.require_replay = o.require_replay;
   options.gain_rtol = o.gain_rtol;
   ReadLimits limits;
-  limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
+  limits.max_bytes = static_cast<std::uintmax_t>(std::min(o.max_input_mb, 1e6) * 1048576.0);
   if (!o.problem.empty()) {
     try {
       options.problem = read_json_file(o.problem, limits);
@@ -271,7 +272,7 @@ void setup_verify(CLI::App& app, Runner& run) {
       ->excludes(no_replay);
   sub->add_option("--junit", o->junit, "Also write a JUnit XML report to FILE");
   sub->add_option("--max-input-mb", o->max_input_mb,
-                  "Refuse input files larger than this many MiB")
+                  "Refuse input files larger than this many MiB (values above 1e6 mean 1e6)")
       ->capture_default_str()
       ->check(positive_finite("--max-input-mb"));
   sub->add_flag("--json", o->json, "JSON Lines on stdout instead of the text report");
