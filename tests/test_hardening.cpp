@@ -321,6 +321,22 @@ TEST_F(Hardening, ForgedReportedNumbersRejected) {
   EXPECT_LE(floor, 0.4366549668);
 }
 
+// The new checks reject nothing honest: certificates of every objective, with and without a
+// scenario, feasible and infeasible, verify.
+TEST_F(Hardening, HonestCertificatesOfEveryObjectiveStillVerify) {
+  const std::string dir = std::string(HELISYNTH_SOURCE_DIR) + "/problems/";
+  for (const std::string objective : {"feasibility", "max-decay", "analytic-center"}) {
+    const CliRun s = run("synth -q --objective " + objective + " " + dir + "default.json -o " +
+                         path(objective + ".json"));
+    ASSERT_EQ(s.code, 0) << objective << s.err;
+    const CliRun v = run("verify --require-replay --problem " + dir + "default.json " +
+                         path(objective + ".json"));
+    EXPECT_EQ(v.code, 0) << objective << "\n" << v.out;
+  }
+  ASSERT_EQ(run("synth -q " + dir + "aerospace2023.json -o " + path("paper.json")).code, 1);
+  EXPECT_EQ(run("verify --problem " + dir + "aerospace2023.json " + path("paper.json")).code, 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Item 6: --require-replay.
 
