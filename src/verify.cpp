@@ -11,13 +11,12 @@
 #include "helisynth/verify.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <optional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <valijson/validation_results.hpp>
@@ -45,7 +44,6 @@ using detail::div_down;
 using detail::kEta;
 using detail::kInf;
 using detail::kUnitRoundoff;
-using detail::mul_down;
 using detail::mul_up;
 using detail::next_up;
 using detail::sqrt_up;
