@@ -572,13 +572,16 @@ TEST_F(Hardening, JunitReportOneCasePerCertificateOneFailurePerCheck) {
   write("bad <&\">.json", bad);
   write_text("broken.json", "{");
   const std::string report = path("report.xml");
+  // A file name that is not UTF-8 (byte 0xff) and does not exist: an <error>, the byte
+  // replaced so that the report stays well-formed XML.
   const CliRun r = run("verify -q --no-replay --junit " + report + " " + path("good.json") + " '" +
-                       path("bad <&\">.json") + "' " + path("broken.json"));
+                       path("bad <&\">.json") + "' " + path("broken.json") + " " +
+                       path("missing\xff.json"));
   EXPECT_EQ(r.code, 2) << r.err;
   const std::string xml = slurp(report);
   ASSERT_FALSE(xml.empty());
-  EXPECT_NE(xml.find("<testsuites name=\"helisynth verify\" tests=\"3\" failures=\"1\" "
-                     "errors=\"1\">"),
+  EXPECT_NE(xml.find("<testsuites name=\"helisynth verify\" tests=\"4\" failures=\"1\" "
+                     "errors=\"2\">"),
             std::string::npos)
       << xml;
   EXPECT_NE(xml.find("<testcase classname=\"helisynth.verify\" name=\"" + path("good.json") +
@@ -600,6 +603,10 @@ TEST_F(Hardening, JunitReportOneCasePerCertificateOneFailurePerCheck) {
       << xml;
   EXPECT_NE(xml.find("<error type=\"unreadable\" message=\"" + path("broken.json") +
                      ": malformed JSON at byte 2"),
+            std::string::npos)
+      << xml;
+  EXPECT_NE(xml.find("name=\"" + path("missing?.json") + "\">\n      <error type=\"unreadable\" "
+                     "message=\"cannot read " + path("missing?.json") + ": No such file"),
             std::string::npos)
       << xml;
   if (std::system("command -v xmllint >/dev/null 2>&1") == 0) {
