@@ -75,7 +75,7 @@ SimulationSummary summary_from_json(const json& j) {
     Failure f;
     field(j, "/failure/time", f.time, true);
     field(j, "/failure/channel", f.channel, true);
-    field(j, "/failure/kind", f.kind, true);
+    field(j, "/failure/kind", f.kind);
     field(j, "/failure/reason", f.reason, true);
     s.failure = f;
   }

@@ -9,9 +9,11 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -26,6 +28,7 @@
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -65,9 +68,11 @@ ResolvedGains gains_from_certificate(const std::string& file, const Problem& pro
     std::cerr << "simulate: warning: " << file
               << " was issued for a different problem (problem_sha256 differs)\n";
   }
+  // Only a feasibility certificate certifies gains; an infeasible one that carries some is
+  // forged or broken, and verify rejects it.
   if (cert.status != SolveStatus::Feasible) {
-    throw InputError("/gains", std::string("the certificate carries no gains (status ") + to_string(cert.status) +
-                                   "); there is nothing to replay");
+    throw InputError("/status", std::string("the certificate claims \"") + to_string(cert.status) +
+                                    "\", not \"feasible\": it certifies no gains to replay");
   }
   ResolvedGains g;
   g.L1 = cert.gains.L1;
@@ -103,24 +108,28 @@ class CsvWriter {
  public:
   CsvWriter(std::string path, const Eigen::Vector4d& kb1, const Eigen::Vector4d& kb2)
       : path_(std::move(path)), kb1_(kb1), kb2_(kb2) {
-    std::vector<char> name(path_.begin(), path_.end());
-    const char suffix[] = ".tmp.XXXXXX";
-    name.insert(name.end(), suffix, suffix + sizeof(suffix));
-    const int fd = mkstemp(name.data());
-    if (fd < 0) {
-      throw InputError("", "cannot create a temporary file beside " + path_ + ": " +
-                               std::strerror(errno));
+    // The name is chosen here rather than by mkstemp so that the guard is registered before
+    // the file exists: a SIGINT or SIGTERM at any moment leaves no temporary file behind.
+    std::random_device rd;
+    int fd = -1;
+    int error = EEXIST;
+    for (int attempt = 0; attempt < 16 && fd < 0 && error == EEXIST; ++attempt) {
+      tmp_ = path_ + ".tmp." + std::to_string(getpid()) + "-" + std::to_string(rd());
+      guard_.reset();
+      guard_.emplace(tmp_);
+      fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+      error = fd < 0 ? errno : 0;
     }
-    tmp_.assign(name.data());
-    // mkstemp creates the file 0600; give the result the permissions a plain create would.
-    const mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
+    if (fd < 0) {
+      throw InputError("", "cannot write " + path_ + ": cannot create " + tmp_ + ": " +
+                               std::strerror(error));
+    }
     file_ = fdopen(fd, "w");
     if (file_ == nullptr) {
+      const int error = errno;
       ::close(fd);
       std::remove(tmp_.c_str());
-      throw InputError("", "cannot open " + tmp_ + ": " + std::strerror(errno));
+      throw InputError("", "cannot write " + path_ + ": " + std::strerror(error));
     }
     std::fputs(
         "t,h,phi,theta,psi,v,p,q,r,"
@@ -150,12 +159,19 @@ class CsvWriter {
   }
 
   void commit() {
+    errno = 0;
     const bool ok = std::ferror(file_) == 0 && std::fflush(file_) == 0 && fsync(fileno(file_)) == 0;
+    int error = errno;
     const int close_rc = std::fclose(file_);
+    if (close_rc != 0 && error == 0) error = errno;
     file_ = nullptr;
-    if (!ok || close_rc != 0) throw InputError("", "cannot write " + tmp_);
+    if (!ok || close_rc != 0) {
+      throw InputError("", "cannot write " + path_ + ": " +
+                               (error != 0 ? std::strerror(error) : "write error"));
+    }
     if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      throw InputError("", "cannot rename " + tmp_ + " to " + path_ + ": " + std::strerror(errno));
+      throw InputError("", "cannot write " + path_ + ": cannot rename " + tmp_ + " to it: " +
+                               std::strerror(errno));
     }
     committed_ = true;
   }
@@ -169,6 +185,7 @@ class CsvWriter {
   Eigen::Vector4d kb1_, kb2_;
   std::FILE* file_ = nullptr;
   bool committed_ = false;
+  std::optional<detail::TempFileGuard> guard_;  // released after the destructor removed tmp_
 };
 
 std::string vec_text(const Eigen::Vector4d& v) {

@@ -1,4 +1,5 @@
 // helisynth synth: solve LMI (31) for a problem file and write its certificate.
+#include <cstdint>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -24,6 +25,7 @@ struct SynthOptions {
   bool json = false;
   bool quiet = false;
   bool no_replay = false;
+  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
   SolverSettings solver;
 };
 
@@ -54,7 +56,9 @@ nlohmann::json synth_summary(const Certificate& cert, const std::string& certifi
 }
 
 int run_synth(const SynthOptions& o) {
-  const Problem problem = load_problem_file(o.problem);
+  ReadLimits limits;
+  limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
+  const Problem problem = load_problem_file(o.problem, limits);
   SynthesisOptions options;
   options.objective = o.objective;
   options.solver = o.solver;
@@ -91,7 +95,9 @@ int run_synth(const SynthOptions& o) {
       log << "]\n  L1 =\n" << cert.gains.L1 << "\n  L2 =\n" << cert.gains.L2 << "\n";
     }
     if (res.status == SolveStatus::Infeasible)
-      log << "  no strictly feasible point: t* > 0; the certificate carries the dual matrices Z_k\n";
+      log << "  infeasible within radius " << problem.lmi.radius << ": no strictly feasible point with |x|_2 <= "
+          << problem.lmi.radius << " (t* > 0 there; the LMI may be feasible outside); the certificate carries the "
+             "dual matrices Z_k\n";
     if (cert.replay) {
       const SimulationSummary& r = *cert.replay;
       log << "  replay (" << to_string(problem.controller->law) << ", " << enum_name(r.integration.method)
@@ -136,6 +142,9 @@ void setup_synth(CLI::App& app, Runner& run) {
   sub->add_option("--gap-tol", o->solver.gap_tol, "Stop when the duality gap m*mu <= gap-tol * max(1,|t|)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_option("--max-input-mb", o->max_input_mb, "Refuse a problem file larger than this many MiB")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1e6));
   sub->add_flag("--verbose-ipopt", o->solver.verbose, "Show Ipopt's iteration log (stderr)");
   sub->add_flag("--no-reduce{false}", o->solver.reduce,
                 "Solve the full n-channel LMI instead of its n = 1 symmetry reduction (same t*, same certificate checks)");
