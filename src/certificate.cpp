@@ -193,7 +193,9 @@ Certificate certificate_from_json(const json& j) {
   return c;
 }
 
-Certificate load_certificate_file(const std::string& path) { return certificate_from_json(read_json_file(path)); }
+Certificate load_certificate_file(const std::string& path, const ReadLimits& limits) {
+  return certificate_from_json(read_json_file(path, limits));
+}
 
 // The temporary file is in the target's folder (rename is atomic only within a file system),
 // fsynced before the rename so that a crash cannot leave a renamed but empty file, and removed

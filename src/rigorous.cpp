@@ -33,7 +33,6 @@ using detail::mul_down;
 using detail::mul_up;
 using detail::sqrt_up;
 
-std::string sci(double v) { return detail::sci6(v); }
 
 /// Upper bound on sum_ij X_ij^2.
 double frobenius_sq_up(const MatrixXd& X) {
@@ -138,7 +137,7 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
   const double lambda_est = eig.eigenvalues()(0);
   const double upper = rayleigh_upper(B, EB, eig.eigenvectors().col(0));
   if (!(lambda_est > 0.0))
-    return not_proven("estimated lambda_min = " + sci(lambda_est) + " is not positive");
+    return not_proven("estimated lambda_min = " + detail::sci6(lambda_est) + " is not positive");
 
   const double gamma = gamma_up(m + 1);
   // A shift close to lambda_est gives the best bound when Cholesky still completes; fall back
@@ -173,20 +172,20 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
     proof.shift = c;
     proof.upper_bound = upper;
     proof.lower_bound = bound;
-    const std::string terms = "shift c = " + sci(c) + ", Cholesky rounding " +
-                              sci(cholesky_term) + ", shift rounding " + sci(shift_term) +
-                              ", entry error " + sci(entry_term);
+    const std::string terms = "shift c = " + detail::sci6(c) + ", Cholesky rounding " +
+                              detail::sci6(cholesky_term) + ", shift rounding " + detail::sci6(shift_term) +
+                              ", entry error " + detail::sci6(entry_term);
     if (bound > 0.0) {
       proof.proven = true;
-      proof.detail = "lambda_min >= " + sci(bound) + " (" + terms + ")";
+      proof.detail = "lambda_min >= " + detail::sci6(bound) + " (" + terms + ")";
     } else {
       proof.detail = "Cholesky of A - cI completed but the rounding terms exceed the shift: "
-                     "bound " + sci(bound) + " <= 0 (" + terms + ")";
+                     "bound " + detail::sci6(bound) + " <= 0 (" + terms + ")";
     }
     return proof;
   }
   return not_proven("Cholesky of A - cI failed for every shift tried (estimated lambda_min = " +
-                    sci(lambda_est) + ")");
+                    detail::sci6(lambda_est) + ")");
 }
 
 // Weak duality for the blocks F_k(x) = F_k0 + sum_i x_i F_ki <= 0: for Z_k >= 0 and
@@ -306,7 +305,7 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
     return out;
   }
   if (!(c0 > 0.0)) {
-    out.detail = "sum_k <Z_k, F_k0> >= " + sci(c0) + " is not proven positive";
+    out.detail = "sum_k <Z_k, F_k0> >= " + detail::sci6(c0) + " is not proven positive";
     return out;
   }
   if (!std::isfinite(residual)) {
@@ -315,9 +314,9 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
   }
   out.radius = residual == 0.0 ? kInf : div_down(c0, residual);
   out.proven = true;
-  out.detail = "no x with |x|_inf <= " + sci(out.radius) +
-               " makes every block negative definite (sum <Z,F0> >= " + sci(c0) +
-               ", sum |r_i| <= " + sci(residual) + ")";
+  out.detail = "no x with |x|_inf <= " + detail::sci6(out.radius) +
+               " makes every block negative definite (sum <Z,F0> >= " + detail::sci6(c0) +
+               ", sum |r_i| <= " + detail::sci6(residual) + ")";
   return out;
 }
 

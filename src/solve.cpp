@@ -30,7 +30,6 @@ namespace {
 using detail::BarrierFunction;
 using detail::BarrierMode;
 
-std::string sci(double v) { return detail::sci3(v); }
 
 double lambda_max_of(const Eigen::MatrixXd& A) {
   if (A.rows() == 1) return A(0, 0);
@@ -280,8 +279,8 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
       return out;
     }
     if (last) {
-      out.message = mode == BarrierMode::Centre ? "analytic centre, Newton decrement " + sci(out.decrement)
-                                                : "duality gap " + sci(out.gap) + " reached";
+      out.message = mode == BarrierMode::Centre ? "analytic centre, Newton decrement " + detail::sci3(out.decrement)
+                                                : "duality gap " + detail::sci3(out.gap) + " reached";
       return out;
     }
     centre = out.z;
@@ -489,8 +488,8 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
         res.info.reason = p2.failure;
       }
     } else {
-      res.info.message = "margin " + sci(margin) + " exceeds the feasibility margin -t* = " +
-                         sci(-res.t) + "; returned the feasp point";
+      res.info.message = "margin " + detail::sci3(margin) + " exceeds the feasibility margin -t* = " +
+                         detail::sci3(-res.t) + "; returned the feasp point";
     }
   }
   return res;
@@ -545,7 +544,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
     res.info.engine = detail::newton_engine_name();
     res.info.reason = SolveReason::Decided;
-    res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + sci(lmi.params.radius) +
+    res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + detail::sci3(lmi.params.radius) +
                        ": feasp's program has no point";
   } else {
     const bool reduce = settings.reduce && detail::is_reducible(lmi);

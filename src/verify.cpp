@@ -58,7 +58,6 @@ constexpr double kLoosestReplayAtol = 1e-8;
 // far below any difference that matters.
 constexpr double kReportedRtol = 1e-8;
 
-std::string sci(double v) { return detail::sci3(v); }
 
 // A proven lower bound as text, rounded toward zero so that the printed number is itself a
 // valid bound (the 1e-6 relative nudge exceeds the half-unit rounding of "%.6e").
@@ -314,8 +313,8 @@ void check_radius(const Decision& d, const LmiParams& params, Checks& out) {
   const double norm = decision_norm_upper(d, params);
   const bool ok = norm <= params.radius;
   out.add("radius", ok,
-          "|x|_2 <= " + sci(norm) + (ok ? " <= " : " exceeds ") + "the problem's radius " +
-              sci(params.radius) + (ok ? "" : ": the point is outside the ball the problem asks about"));
+          "|x|_2 <= " + detail::sci3(norm) + (ok ? " <= " : " exceeds ") + "the problem's radius " +
+              detail::sci3(params.radius) + (ok ? "" : ": the point is outside the ball the problem asks about"));
 }
 
 bool within(double reported, const Enclosure& e) {
@@ -357,7 +356,7 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
   }
   out.add("blocks", bad.empty(),
           bad.empty() ? "every reported lambda_max lies in its proven enclosure (within " +
-                            sci(kReportedRtol) + " of the block's largest entry)"
+                            detail::sci3(kReportedRtol) + " of the block's largest entry)"
                       : bad);
 
   // feasp's t bounds every relaxed block from above at the point it was reported for. After
@@ -454,9 +453,9 @@ void check_gains(const Certificate& cert, double rtol, Checks& out) {
   const double e2 = relative_error(g.L2, *L2);
   const bool ok = e1 <= rtol && e2 <= rtol;
   out.add("gains", ok,
-          "relative error |L1 - P1^-1 X|_F / |P1^-1 X|_F = " + sci(e1) +
-              ", |L2 - P3^-1 Y^T|_F / |P3^-1 Y^T|_F = " + sci(e2) + (ok ? " <= " : ", tolerance ") +
-              sci(rtol));
+          "relative error |L1 - P1^-1 X|_F / |P1^-1 X|_F = " + detail::sci3(e1) +
+              ", |L2 - P3^-1 Y^T|_F / |P3^-1 Y^T|_F = " + detail::sci3(e2) + (ok ? " <= " : ", tolerance ") +
+              detail::sci3(rtol));
 }
 
 // What a dual proof says about feasp's t: for |x|_2 <= R with F_k(x) <= t I on the relaxed
@@ -477,9 +476,9 @@ void check_reported_infeasible(const Certificate& cert, const LmiParams& params,
   if (std::isfinite(floor)) {
     if (cert.t < floor) {
       bad = text + " is below the dual's proven t* >= " + sci6(floor) + " within radius " +
-            sci(params.radius);
+            detail::sci3(params.radius);
     } else {
-      text += " >= the dual's proven t* >= " + sci6(floor) + " within radius " + sci(params.radius);
+      text += " >= the dual's proven t* >= " + sci6(floor) + " within radius " + detail::sci3(params.radius);
     }
   } else {
     text += " (the dual gives no lower bound on t* to check it against)";
@@ -547,7 +546,7 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
   const std::string numbers =
       "sum <Z,F0> >= " + sci6(p.objective_lower) + ", sum |r_i| <= " + sci6(p.residual_l1_upper) +
       ", proven radius " + sci6(p.radius) +
-      (asymmetry > 0.0 ? "; Z_k symmetrised, max |Z - Z^T| = " + sci(asymmetry) : std::string());
+      (asymmetry > 0.0 ? "; Z_k symmetrised, max |Z - Z^T| = " + detail::sci3(asymmetry) : std::string());
   if (!p.proven) {
     out.add("dual", false, "infeasibility not proven: " + p.detail + " (" + numbers + ")");
     return p;
@@ -556,14 +555,14 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
   // a proof for |x|_inf <= radius covers it when radius >= R.
   if (p.radius >= params.radius) {
     out.add("dual", true,
-            numbers + " >= problem radius " + sci(params.radius) +
-                ": infeasible within radius " + sci(params.radius) + " (no x with |x|_2 <= " +
-                sci(params.radius) + " satisfies LMI (31) strictly; the LMI may be feasible "
+            numbers + " >= problem radius " + detail::sci3(params.radius) +
+                ": infeasible within radius " + detail::sci3(params.radius) + " (no x with |x|_2 <= " +
+                detail::sci3(params.radius) + " satisfies LMI (31) strictly; the LMI may be feasible "
                 "outside that ball)");
   } else {
     out.add("dual", false,
-            "infeasibility proven only within |x|_inf <= " + sci(p.radius) +
-                ", the problem's radius is " + sci(params.radius) + " (" + numbers + ")");
+            "infeasibility proven only within |x|_inf <= " + detail::sci3(p.radius) +
+                ", the problem's radius is " + detail::sci3(params.radius) + " (" + numbers + ")");
   }
   return p;
 }
@@ -610,7 +609,7 @@ std::string replay_difference(const json& recorded, const json& replayed, const 
       const double b = replayed.get<double>();
       if (a == b || std::fabs(a - b) <= kReplayRtol * std::max(std::fabs(a), std::fabs(b))) return "";
       return where + ": recorded " + sci6(a) + ", replay gives " + sci6(b) + " (beyond " +
-             sci(kReplayRtol) + " relative)";
+             detail::sci3(kReplayRtol) + " relative)";
     }
   } else if (replayed.is_number()) {
     if (recorded.is_number_integer() && recorded == replayed) return "";
@@ -635,9 +634,9 @@ std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std
   set.step = in.step;
   if (!(set.rtol > 0 && set.rtol <= kLoosestReplayRtol && set.atol > 0 &&
         set.atol <= kLoosestReplayAtol && std::isfinite(set.step) && set.step >= 0)) {
-    why = "recorded integration settings (rtol " + sci(set.rtol) + ", atol " + sci(set.atol) +
-          ") are looser than rtol " + sci(kLoosestReplayRtol) + ", atol " +
-          sci(kLoosestReplayAtol) + ": a verdict would depend on them";
+    why = "recorded integration settings (rtol " + detail::sci3(set.rtol) + ", atol " + detail::sci3(set.atol) +
+          ") are looser than rtol " + detail::sci3(kLoosestReplayRtol) + ", atol " +
+          detail::sci3(kLoosestReplayAtol) + ": a verdict would depend on them";
     return std::nullopt;
   }
   return set;

@@ -423,6 +423,9 @@ TEST_F(Hardening, SizeCapRefusesAndCanBeRaised) {
   r = run("verify -q --max-input-mb 1 " + path("c.json"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("over the input limit of 1048576 bytes"), std::string::npos) << r.err;
+  r = run("simulate --max-input-mb 1 " + path("big.json") + " --cert " + path("c.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("over the input limit of 1048576 bytes"), std::string::npos) << r.err;
 }
 
 TEST_F(Hardening, DeeplyNestedProblemRefused) {

@@ -173,7 +173,8 @@ const std::vector<std::string> kFeasibleChecks = {
 TEST(VerifyFeasible, HonestCertificateAcceptedWithProvenMargins) {
   const Built& b = feasible();
   ASSERT_EQ(b.result.status, SolveStatus::Feasible);
-  EXPECT_NEAR(b.result.t, -5.7, 0.1);
+  // cvxopt (tests/data/reference_tstar.json, small_M_0.01_eps_free_all_n4_corrected).
+  EXPECT_NEAR(b.result.t, -5.726100146890878, 1e-6);
   const Verdict v = verify(b.certificate);
   ASSERT_TRUE(v.valid) << report(v);
   EXPECT_EQ(v.status, "feasible");

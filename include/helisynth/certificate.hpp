@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "helisynth/closed_loop.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/solve.hpp"
 
@@ -60,7 +61,7 @@ nlohmann::json to_json(const Certificate& c);
 Certificate certificate_from_json(const nlohmann::json& j);
 
 /// read_json_file + certificate_from_json.
-Certificate load_certificate_file(const std::string& path);
+Certificate load_certificate_file(const std::string& path, const ReadLimits& limits = {});
 
 /// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
 /// Throws InputError("", reason) on failure; never leaves a partial file at `path`.

@@ -48,6 +48,7 @@ struct SimulateOptions {
   double step = 0.0;
   long max_steps = SimulationSettings{}.max_steps;
   double max_csv_mb = 2048;
+  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
   std::string csv;
   bool json = false;
 };
@@ -60,8 +61,8 @@ struct ResolvedGains {
 };
 
 // The certificate is read in full (schema and shapes); the verifier judges its numbers.
-ResolvedGains gains_from_certificate(const std::string& file, const Problem& problem) {
-  const Certificate cert = load_certificate_file(file);
+ResolvedGains gains_from_certificate(const std::string& file, const Problem& problem, const ReadLimits& limits) {
+  const Certificate cert = load_certificate_file(file, limits);
   // A certificate of another problem is still replayable (that is how gains are compared
   // across scenarios), but not silently.
   if (cert.problem_sha256 != problem_digest(problem.document)) {
@@ -228,9 +229,11 @@ void print_human(std::ostream& os, const SimulationSummary& s, const SimulationS
 }
 
 int run_simulate(const SimulateOptions& opt) {
-  const Problem problem = load_problem_file(opt.problem);
+  ReadLimits limits;
+  limits.max_bytes = static_cast<std::uintmax_t>(opt.max_input_mb * 1048576.0);
+  const Problem problem = load_problem_file(opt.problem, limits);
   const ResolvedGains g = opt.cert.empty() ? gains_from_problem(problem)
-                                           : gains_from_certificate(opt.cert, problem);
+                                           : gains_from_certificate(opt.cert, problem, limits);
   const ClosedLoopSpec spec = make_closed_loop_spec(problem, g.L1, g.L2, g.eps1, g.eps2);
 
   SimulationSettings set;
@@ -311,6 +314,9 @@ void setup_simulate(CLI::App& app, Runner& run) {
                   "accepted steps after which the run stops without a verdict (exit 3)")
       ->check(CLI::Range(1L, 1000000000L))
       ->capture_default_str();
+  sub->add_option("--max-input-mb", opt->max_input_mb, "Refuse a problem or certificate file larger than this many MiB")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1e6));
   sub->add_option("--max-csv-mb", opt->max_csv_mb, "refuse a --csv larger than this estimate")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
