@@ -19,19 +19,8 @@ namespace {
 
 using nlohmann::json;
 
-std::string pointer_token(const std::string& key) {
-  std::string out;
-  for (const char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+// One reference token of a JSON pointer, escaped by nlohmann (RFC 6901: "~" -> "~0", "/" -> "~1").
+std::string pointer_token(const std::string& key) { return (json::json_pointer() / key).to_string().substr(1); }
 
 std::string file_kind(mode_t mode) {
   if (S_ISFIFO(mode)) return "a FIFO";

@@ -10,18 +10,9 @@ namespace helisynth::detail {
 
 using nlohmann::json;
 
+// RFC 6901 escaping is nlohmann's (json_pointer::operator/), not a copy of it.
 std::string child(const std::string& path, const std::string& key) {
-  std::string out = path + "/";
-  for (const char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
+  return path + (json::json_pointer() / key).to_string();
 }
 
 std::string child(const std::string& path, std::size_t index) {

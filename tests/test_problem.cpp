@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "helisynth/error.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 
 namespace helisynth {
@@ -222,6 +223,18 @@ TEST(ErrorFormat, PathColonReason) {
   const InputError range =
       expect_input_error([] { load_problem_file(kBadDir + "/lmi_epsilon_min_above_max.json"); });
   EXPECT_EQ(range.reason(), "min 5 > max 2");
+}
+
+// RFC 6901, section 3: "~" is written "~0" and "/" is written "~1" in a reference token.
+TEST(ErrorFormat, PointerTokensAreEscaped) {
+  nlohmann::json doc = read_json_file(kSourceDir + "/problems/certified.json");
+  doc["airframe"]["a/b~c"] = 1;
+  const InputError unknown = expect_input_error([&] { problem_from_json(doc); });
+  EXPECT_EQ(unknown.path(), "/airframe/a~1b~0c");
+  const InputError duplicate = expect_input_error([] {
+    parse_json_text(R"({"airframe": {"x/y": 1, "x/y": 2}})");
+  });
+  EXPECT_EQ(duplicate.path(), "/airframe/x~1y") << duplicate.what();
 }
 
 TEST(ErrorFormat, MalformedJsonNamesTheByte) {
