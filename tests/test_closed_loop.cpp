@@ -759,6 +759,31 @@ int run_cli(const std::string& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// Work and output are bounded: the step limit ends a run without a verdict (exit 3), and a CSV
+// whose estimated size (rows x 42 columns x 24 bytes) exceeds --max-csv-mb is refused before
+// anything is written (paper-gains-replay.json: 40,001 rows, about 40 MB).
+TEST(Cli, SimulateBoundsWorkAndOutput) {
+  const std::string dir = ::testing::TempDir();
+  const std::string csv = dir + "/bounded.csv", err = dir + "/bounded.err";
+  std::remove(csv.c_str());
+  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+                    " --max-steps 100 >/dev/null 2>" + err),
+            3);
+  std::stringstream text;
+  text << std::ifstream(err).rdbuf();
+  EXPECT_NE(text.str().find("integration stopped after 100 steps"), std::string::npos) << text.str();
+  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --csv " + csv +
+                    " --max-csv-mb 10 >/dev/null 2>" + err),
+            2);
+  std::stringstream refused;
+  refused << std::ifstream(err).rdbuf();
+  EXPECT_NE(refused.str().find("the CSV would have 40002 rows, up to 40 MB, above --max-csv-mb 10"),
+            std::string::npos)
+      << refused.str();
+  std::ifstream none(csv);
+  EXPECT_FALSE(none.good());
+}
+
 TEST(Cli, SimulateWritesCsvAndJsonAndExitCodes) {
   const std::string dir = ::testing::TempDir();
   const std::string csv = dir + "/replay.csv", json = dir + "/replay.json";
