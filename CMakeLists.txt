@@ -32,6 +32,8 @@ find_package(NLopt REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # Boost.Odeint (header-only) integrates the closed loop.
 find_package(Boost 1.71 REQUIRED)
+# LAPACK (OpenBLAS's): the dense factorisation of the centring Hessian inside Ipopt.
+find_package(LAPACK REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 # Ipopt headers are not -Wextra clean; treat them as system headers.
@@ -62,7 +64,7 @@ target_include_directories(helisynth_core
 target_link_libraries(helisynth_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Boost::headers
-  PRIVATE PkgConfig::IPOPT NLopt::nlopt OpenSSL::Crypto Threads::Threads)
+  PRIVATE PkgConfig::IPOPT NLopt::nlopt OpenSSL::Crypto Threads::Threads ${LAPACK_LIBRARIES})
 target_compile_definitions(helisynth_core PUBLIC HELISYNTH_VERSION="${PROJECT_VERSION}")
 helisynth_warnings(helisynth_core)
 # What the executable, the tests and the benchmarks link to.

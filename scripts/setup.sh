@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcli11-dev nlohmann-json3-dev
-  libvalijson-dev libopenblas0-serial libboost-dev libssl-dev
+  libvalijson-dev libopenblas0-serial liblapack-dev libboost-dev libssl-dev
   libgtest-dev libbenchmark-dev libxml2-utils
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
   coinor-csdp sdpa

@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "helisynth/lmi.hpp"
+#include "helisynth/solve.hpp"
 
 namespace helisynth::detail {
 
@@ -107,7 +108,7 @@ struct NewtonOutcome {
 /// tolerances per call. Not shared between threads.
 class NewtonEngine {
  public:
-  explicit NewtonEngine(bool verbose);
+  NewtonEngine(bool verbose, LinearSolver linear_solver);
   ~NewtonEngine();
   NewtonEngine(const NewtonEngine&) = delete;
   NewtonEngine& operator=(const NewtonEngine&) = delete;
@@ -119,7 +120,7 @@ class NewtonEngine {
   std::unique_ptr<Backend> backend_;
 };
 
-/// "Ipopt 3.11.9".
-std::string newton_engine_name();
+/// "Ipopt 3.11.9, dense LDL^T" or "Ipopt 3.11.9, MUMPS".
+std::string newton_engine_name(LinearSolver linear_solver);
 
 }  // namespace helisynth::detail

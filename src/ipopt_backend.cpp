@@ -8,6 +8,7 @@
 #include <string>
 
 #include "barrier.hpp"
+#include "dense_linear_solver.hpp"
 
 namespace helisynth::detail {
 namespace {
@@ -119,7 +120,9 @@ class CentringNlp : public Ipopt::TNLP {
 
 }  // namespace
 
-std::string newton_engine_name() { return std::string("Ipopt ") + IPOPT_VERSION; }
+std::string newton_engine_name(LinearSolver linear_solver) {
+  return std::string("Ipopt ") + IPOPT_VERSION + (linear_solver == LinearSolver::Dense ? ", dense LDL^T" : ", MUMPS");
+}
 
 struct NewtonEngine::Backend {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
@@ -130,7 +133,7 @@ struct NewtonEngine::Backend {
   Ipopt::SmartPtr<CentringNlp> nlp;
 };
 
-NewtonEngine::NewtonEngine(bool verbose) : backend_(std::make_unique<Backend>()) {
+NewtonEngine::NewtonEngine(bool verbose, LinearSolver linear_solver) : backend_(std::make_unique<Backend>()) {
   // Initialize() parses options and sets up the journals, which costs more than a centring
   // step of a small LMI: do it once per solve. The per-call tolerances are set in minimise();
   // OptimizeTNLP reads the options anew on every call.
@@ -142,10 +145,21 @@ NewtonEngine::NewtonEngine(bool verbose) : backend_(std::make_unique<Backend>())
   opt.SetStringValue("hessian_approximation", "exact");
   opt.SetStringValue("nlp_scaling_method", "none");
   opt.SetIntegerValue("min_refinement_steps", 0);
-  // MUMPS allocates its workspace with this much headroom (percent) on every factorisation;
-  // the default 1000 makes allocation and page faults dominate a small dense system.
-  // Measured: ~15% less time, the same Newton iteration counts (docs/PERFORMANCE.md).
-  opt.SetIntegerValue("mumps_mem_percent", 5);
+  if (linear_solver == LinearSolver::Dense) {
+    // Ipopt's MA27 slot, filled with the dense factorisation of dense_linear_solver.hpp; the
+    // workspace it asks for is exact, so no headroom (the factors alone, n^2 doubles).
+    register_dense_linear_solver();
+    opt.SetStringValue("linear_solver", "ma27");
+    opt.SetStringValue("linear_system_scaling", "none");
+    opt.SetNumericValue("ma27_la_init_factor", 1.0);
+    opt.SetNumericValue("ma27_liw_init_factor", 1.0);
+  } else {
+    opt.SetStringValue("linear_solver", "mumps");
+    // MUMPS allocates its workspace with this much headroom (percent) on every factorisation;
+    // the default 1000 makes allocation and page faults dominate a small dense system.
+    // Measured: ~15% less time, the same Newton iteration counts (docs/PERFORMANCE.md).
+    opt.SetIntegerValue("mumps_mem_percent", 5);
+  }
   // Initialize() without an argument reads ./ipopt.opt from the current folder, so a stray
   // file there would change the solver (and a verdict) behind the user's back. "" skips it.
   backend_->ready = backend_->app->Initialize(std::string()) == Ipopt::Solve_Succeeded;

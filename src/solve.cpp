@@ -25,6 +25,8 @@ const char* to_string(SolveStatus s) { return enum_name(s); }
 
 const char* to_string(SolveReason r) { return enum_name(r); }
 
+const char* to_string(LinearSolver s) { return enum_name(s); }
+
 namespace {
 
 using detail::BarrierFunction;
@@ -423,7 +425,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
                          const WarmStart* warm = nullptr) {
   SolveResult res;
   res.objective = objective;
-  res.info.engine = detail::newton_engine_name();
+  res.info.engine = detail::newton_engine_name(settings.linear_solver);
 
   // Phase 1, feasp: minimise t over (x, t).
   Eigen::VectorXd z0 = warm ? warm_point(lmi, *warm) : Eigen::VectorXd();
@@ -431,7 +433,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
   const double mu_start = res.info.warm_started ? warm->mu : 0.0;
   if (!res.info.warm_started) z0 = lift_t(lmi, initial_point(lmi), 1.0);
 
-  detail::NewtonEngine engine(settings.verbose);
+  detail::NewtonEngine engine(settings.verbose, settings.linear_solver);
   PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
   if (res.info.warm_started && !p1.ok) {
     // A start too far from the new centre at that mu: the cold start decides (and the
@@ -542,7 +544,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
       res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
     res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
-    res.info.engine = detail::newton_engine_name();
+    res.info.engine = detail::newton_engine_name(settings.linear_solver);
     res.info.reason = SolveReason::Decided;
     res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + detail::sci3(lmi.params.radius) +
                        ": feasp's program has no point";

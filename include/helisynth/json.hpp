@@ -183,6 +183,14 @@ struct EnumNames<SolveReason> {
   }};
 };
 
+template <>
+struct EnumNames<LinearSolver> {
+  static constexpr std::array<std::pair<LinearSolver, const char*>, 2> table{{
+      {LinearSolver::Dense, "dense"},
+      {LinearSolver::Mumps, "mumps"},
+  }};
+};
+
 template <typename E, typename = void>
 struct has_enum_names : std::false_type {};
 template <typename E>

@@ -33,6 +33,14 @@ enum class SolveReason {
 /// "decided", "iteration-limit", "gap-too-wide", "numerical-failure".
 const char* to_string(SolveReason);
 
+/// The linear solver of Ipopt's Newton steps. The centring Hessian is dense: Dense factors it
+/// with LAPACK (Cholesky, Bunch-Kaufman LDL^T for the inertia when that fails) through
+/// Ipopt's MA27 interface; Mumps is Ipopt's default sparse solver, kept as a second opinion.
+/// Results agree within the duality gap, the verdict does not depend on the choice.
+enum class LinearSolver { Dense, Mumps };
+/// "dense", "mumps".
+const char* to_string(LinearSolver);
+
 /// Every setting with its default, in one place.
 struct SolverSettings {
   double gap_tol = 1e-8;        // stop when m*mu <= gap_tol * max(1, |objective|)
@@ -46,6 +54,7 @@ struct SolverSettings {
   // V -> Q^T V Q, see reduce.hpp) and lift primal and dual to n; only applies to an Lmi that
   // is exactly build_lmi(lmi.params) with n >= 2. false: solve the full system.
   bool reduce = true;
+  LinearSolver linear_solver = LinearSolver::Dense;
 };
 
 struct DualBlock {

@@ -148,6 +148,10 @@ void setup_synth(CLI::App& app, Runner& run) {
   sub->add_flag("--verbose-ipopt", o->solver.verbose, "Show Ipopt's iteration log (stderr)");
   sub->add_flag("--no-reduce{false}", o->solver.reduce,
                 "Solve the full n-channel LMI instead of its n = 1 symmetry reduction (same t*, same certificate checks)");
+  enum_option<LinearSolver>(sub->add_option_function<LinearSolver>(
+      "--linear-solver", [o](const LinearSolver& s) { o->solver.linear_solver = s; },
+      "Ipopt's linear solver for the Newton steps: dense (LAPACK on the dense Hessian, default) or mumps "
+      "(Ipopt's sparse solver; a second opinion, slower)"));
   sub->callback([o, &run]() { run = [o]() { return run_synth(*o); }; });
 }
 
