@@ -5,11 +5,18 @@
 #include <memory>
 #include <stdexcept>
 
+#include <openssl/crypto.h>
 #include <openssl/evp.h>
 
 namespace helisynth {
 
 std::string sha256_hex(std::string_view data) {
+  // libcrypto's default initialisation reads openssl.cnf (OPENSSL_CONF or the system file),
+  // which may load other providers: a file outside the tool would take part in the digest
+  // verify compares, and reading it is most of the digest's cost (~1 ms a process). The
+  // built-in default provider's SHA-256 is all that is needed.
+  static const bool initialised = OPENSSL_init_crypto(OPENSSL_INIT_NO_LOAD_CONFIG, nullptr) == 1;
+  if (!initialised) throw std::runtime_error("libcrypto failed to initialise");
   const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(),
                                                                     &EVP_MD_CTX_free);
   unsigned char digest[EVP_MAX_MD_SIZE];
