@@ -25,6 +25,7 @@
 #include "helisynth/lmi.hpp"
 #include "helisynth/json_io.hpp"
 #include "helisynth/schemas_embedded.hpp"
+#include "helisynth/synthesise.hpp"
 #include "directed_rounding.hpp"
 #include "format.hpp"
 
@@ -685,15 +686,10 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
   }
   std::string unusable;
   const std::optional<SimulationSettings> recorded = recorded_settings(cert, unusable);
-  bool spec_box = false;
+  const bool spec_box = problem.lmi.rate_box.has_value();
   SimulationSummary s;
   try {
-    const ClosedLoopSpec spec = make_closed_loop_spec(
-        problem, cert.gains.L1, cert.gains.L2, cert.decision.epsilon[0], cert.decision.epsilon[1]);
-    spec_box = spec.rate_box.has_value();
-    SimulationSettings settings = recorded.value_or(SimulationSettings{});
-    settings.law = problem.controller->law;
-    s = simulate(spec, settings);
+    s = replay(problem, cert, recorded.value_or(SimulationSettings{}));
   } catch (const InputError& e) {
     out.add("replay", false, std::string("cannot replay the closed loop: ") + e.what());
     return;
