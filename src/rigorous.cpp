@@ -280,8 +280,11 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
   }
   out.relaxed_trace_upper = trace;
 
-  // r_i = sum_k <Z_k, F_ki> enclosed in [lo, hi]; |r_i| <= max(|lo|, |hi|).
+  // r_i = sum_k <Z_k, F_ki> enclosed in [lo, hi]; |r_i| <= max(|lo|, |hi|) (+ the coefficient
+  // slack). Both norms of r are bounded: |r|_2 for the radius (the claim is about |x|_2, and
+  // Cauchy-Schwarz is the tight bound there), |r|_1 for the report.
   double residual = 0.0;
+  double residual_squares = 0.0;
   for (std::size_t i = 0; i < nvars; ++i) {
     double lo = 0.0, hi = 0.0, slack = 0.0;
     for (std::size_t k = 0; k < nblocks; ++k) {
@@ -294,12 +297,15 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
         if (coefficient_rtol > 0.0) slack = add_up(slack, mul_up(std::fabs(z), std::fabs(e.value)));
       }
     }
-    residual = add_up(residual, add_up(std::max(std::fabs(lo), std::fabs(hi)),
-                                       mul_up(coefficient_rtol, slack)));
+    const double r_i = add_up(std::max(std::fabs(lo), std::fabs(hi)), mul_up(coefficient_rtol, slack));
+    residual = add_up(residual, r_i);
+    residual_squares = add_up(residual_squares, mul_up(r_i, r_i));
   }
+  const double residual_l2 = sqrt_up(residual_squares);
 
   out.objective_lower = c0;
   out.residual_l1_upper = residual;
+  out.residual_l2_upper = residual_l2;
   if (!psd_failure.empty()) {
     out.detail = psd_failure;
     return out;
@@ -308,15 +314,17 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
     out.detail = "sum_k <Z_k, F_k0> >= " + detail::sci6(c0) + " is not proven positive";
     return out;
   }
-  if (!std::isfinite(residual)) {
+  if (!std::isfinite(residual_l2)) {
     out.detail = "residual bound is not finite";
     return out;
   }
-  out.radius = residual == 0.0 ? kInf : div_down(c0, residual);
+  // F_k(x) < 0 for every k and Z_k >= 0, not all zero, give sum_k <Z_k, F_k(x)> < 0, i.e.
+  // c0 + r.x < 0, so |x|_2 |r|_2 >= -r.x > c0.
+  out.radius = residual_l2 == 0.0 ? kInf : div_down(c0, residual_l2);
   out.proven = true;
-  out.detail = "no x with |x|_inf <= " + detail::sci6(out.radius) +
+  out.detail = "no x with |x|_2 <= " + detail::sci6(out.radius) +
                " makes every block negative definite (sum <Z,F0> >= " + detail::sci6(c0) +
-               ", sum |r_i| <= " + detail::sci6(residual) + ")";
+               ", |r|_2 <= " + detail::sci6(residual_l2) + ")";
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -511,15 +512,25 @@ Lmi scale_variables(const Lmi& lmi, double s) {
   return out;
 }
 
-// When no point of the hard bounds' box lies strictly inside the radius (its point nearest
-// the origin has |m|_w >= R), the block bounding the variable with the largest |m_j|, else -1.
-int empty_domain_witness(const Lmi& lmi) {
+// When no point of the hard bounds' box lies strictly inside the radius (its point m nearest
+// the origin has |m|_w >= R), the dual that proves it: on the block F0 + c x_j bounding each
+// variable with m_j != 0, Z = |m_j| / (|c_j| |m|_2), 0 elsewhere. Then F0 = |c_j| |m_j|, so
+// c0 = sum_j |m_j|^2 / |m|_2 = |m|_2 and the residual is r_j = +-|m_j| / |m|_2, |r|_2 = 1: no x
+// with |x|_2 < |m|_2 is feasible, the tight radius (Cauchy-Schwarz). Empty when the box
+// meets the ball.
+std::vector<std::pair<int, double>> empty_domain_witness(const Lmi& lmi) {
   const BoundBox box = bound_box(lmi);
-  if (!(box.q >= 1.0)) return -1;
-  Eigen::Index j = 0;
-  box.nearest.cwiseAbs().maxCoeff(&j);
-  const std::size_t u = static_cast<std::size_t>(j);
-  return box.nearest[j] > 0.0 ? box.lo_block[u] : box.hi_block[u];
+  if (!(box.q >= 1.0)) return {};
+  const double norm = box.nearest.norm();
+  std::vector<std::pair<int, double>> dual;
+  for (Eigen::Index j = 0; j < box.nearest.size(); ++j) {
+    const double m = box.nearest[j];
+    if (m == 0.0) continue;
+    const int k = m > 0.0 ? box.lo_block[static_cast<std::size_t>(j)] : box.hi_block[static_cast<std::size_t>(j)];
+    const double c = lmi.blocks[static_cast<std::size_t>(k)].F[static_cast<std::size_t>(j)][0].value;
+    dual.emplace_back(k, std::fabs(m) / std::fabs(c) / norm);
+  }
+  return dual;
 }
 
 }  // namespace
@@ -531,19 +542,18 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
                            const WarmStart* warm) {
   const auto start = std::chrono::steady_clock::now();
   SolveResult res;
-  if (const int k = empty_domain_witness(lmi); k >= 0) {
+  if (const auto witness = empty_domain_witness(lmi); !witness.empty()) {
     // No point of the radius ball meets the hard bounds, so feasp's program is empty
-    // (t* = +inf, reported as the largest double). Z = 1 on the bounding block F0 + c x_j,
-    // 0 elsewhere: c0 = F0 > 0 and the only residual is c (on x_j), so no x with
-    // |x|_inf < F0 / |c| = |m_j| is feasible (for an eps, m_j = min_j); the verifier accepts
-    // it when that reaches R.
+    // (t* = +inf, reported as the largest double); the witness's dual proves it for
+    // |x|_2 < |m|_2 (for free eps, m = their lower bounds), which the verifier accepts when
+    // that reaches R.
     res.objective = objective;
     res.status = SolveStatus::Infeasible;
     res.t = res.t_lower = std::numeric_limits<double>::max();
     res.x = Eigen::VectorXd::Zero(lmi.variables.count);
     for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
       res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
-    res.dual[static_cast<std::size_t>(k)].Z(0, 0) = 1.0;
+    for (const auto& [k, z] : witness) res.dual[static_cast<std::size_t>(k)].Z(0, 0) = z;
     res.info.engine = detail::newton_engine_name(settings.linear_solver);
     res.info.reason = SolveReason::Decided;
     res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + detail::sci3(lmi.params.radius) +

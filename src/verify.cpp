@@ -460,14 +460,14 @@ void check_gains(const Certificate& cert, double rtol, Checks& out) {
 }
 
 // What a dual proof says about feasp's t: for |x|_2 <= R with F_k(x) <= t I on the relaxed
-// blocks and F_k(x) <= 0 on the hard ones, c0 - R sum |r_i| <= sum_k <Z_k, F_k(x)>
-// <= t sum_relaxed tr(Z_k), so t* >= (c0 - R sum |r_i|) / sum_relaxed tr(Z_k). The recorded t
+// blocks and F_k(x) <= 0 on the hard ones, c0 - R |r|_2 <= sum_k <Z_k, F_k(x)>
+// <= t sum_relaxed tr(Z_k), so t* >= (c0 - R |r|_2) / sum_relaxed tr(Z_k). The recorded t
 // is feasp's value at a point of that ball, an upper bound on t*: below the bound it is false.
 void check_reported_infeasible(const Certificate& cert, const LmiParams& params,
                                const DualProof& p, Checks& out) {
   double floor = -kInf;
   if (p.proven && p.relaxed_trace_upper > 0.0 && std::isfinite(p.relaxed_trace_upper)) {
-    const double slack = p.residual_l1_upper == 0.0 ? 0.0 : mul_up(params.radius, p.residual_l1_upper);
+    const double slack = p.residual_l2_upper == 0.0 ? 0.0 : mul_up(params.radius, p.residual_l2_upper);
     const double numerator = add_down(p.objective_lower, -slack);
     floor = numerator >= 0.0 ? div_down(numerator, p.relaxed_trace_upper)
                              : -kInf;  // the bound says nothing about t's sign then
@@ -545,15 +545,15 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
   }
   const DualProof p = prove_infeasible(lmi, Z, F0_error, gamma_up(2));
   const std::string numbers =
-      "sum <Z,F0> >= " + sci6(p.objective_lower) + ", sum |r_i| <= " + sci6(p.residual_l1_upper) +
+      "sum <Z,F0> >= " + sci6(p.objective_lower) + ", |r|_2 <= " + sci6(p.residual_l2_upper) +
       ", proven radius " + sci6(p.radius) +
       (asymmetry > 0.0 ? "; Z_k symmetrised, max |Z - Z^T| = " + detail::sci3(asymmetry) : std::string());
   if (!p.proven) {
     out.add("dual", false, "infeasibility not proven: " + p.detail + " (" + numbers + ")");
     return p;
   }
-  // The claim is "no strictly feasible x with |x|_2 <= R"; |x|_2 <= R implies |x|_inf <= R, so
-  // a proof for |x|_inf <= radius covers it when radius >= R.
+  // The claim is "no strictly feasible x with |x|_2 <= R": a proof for |x|_2 <= radius covers
+  // it when radius >= R.
   if (p.radius >= params.radius) {
     out.add("dual", true,
             numbers + " >= problem radius " + detail::sci3(params.radius) +
@@ -562,7 +562,7 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
                 "outside that ball)");
   } else {
     out.add("dual", false,
-            "infeasibility proven only within |x|_inf <= " + detail::sci3(p.radius) +
+            "infeasibility proven only within |x|_2 <= " + detail::sci3(p.radius) +
                 ", the problem's radius is " + detail::sci3(params.radius) + " (" + numbers + ")");
   }
   return p;

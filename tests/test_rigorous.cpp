@@ -283,6 +283,30 @@ TEST(ProveInfeasible, MatrixBlockWithOffDiagonalDual) {
   EXPECT_FALSE(p.proven);
 }
 
+// The claim is about |x|_2, so the radius is c0 / |r|_2 (Cauchy-Schwarz), not c0 / |r|_1.
+// F_a = 1 + x1 < 0 and F_b = 1 + x2 < 0 with Z = (3, 4): c0 = 7, r = (3, 4), |r|_1 = 7,
+// |r|_2 = 5, radius 7/5. By hand: the feasible set {x1 < -1, x2 < -1} comes closest to the
+// origin at (-1, -1), |x|_2 = sqrt(2) > 1.4, so the radius is sound; the 1-norm radius
+// would prove only |x|_2 <= 1.
+TEST(ProveInfeasible, RadiusUsesTheTwoNormOfTheResidual) {
+  AffineBlock a = scalar_block("a", 1.0, 1.0);
+  AffineBlock b;
+  b.name = "b";
+  b.size = 1;
+  b.F0 = MatrixXd::Constant(1, 1, 1.0);
+  b.F = {{}, {SymEntry{0, 0, 1.0}}};
+  Lmi lmi;
+  lmi.variables.count = 2;
+  lmi.blocks = {a, b};
+  const DualProof p = prove_infeasible(lmi, scalars({3.0, 4.0}));
+  ASSERT_TRUE(p.proven) << p.detail;
+  EXPECT_EQ(p.objective_lower, 7.0);
+  EXPECT_EQ(p.residual_l1_upper, 7.0);
+  EXPECT_EQ(p.residual_l2_upper, 5.0);
+  EXPECT_EQ(p.radius, 7.0 / 5.0);
+  EXPECT_LT(p.radius, std::sqrt(2.0));
+}
+
 TEST(ProveInfeasible, ZeroBlockIsAllowed) {
   Lmi lmi = contradictory_bounds();
   lmi.blocks.push_back(scalar_block("unused", -5.0, 7.0));

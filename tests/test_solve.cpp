@@ -398,6 +398,30 @@ TEST(SolveRadius, ExtremeRadiiAreDecided) {
   }
 }
 
+// All six eps free with lower bounds m = (3, 4, 0.01, ...): no point of the bounds lies within
+// |x|_2 < |m|_2 = sqrt(9 + 16 + 4e-4) ~ 5.00004 (every other variable is unbounded, so the
+// box's point nearest the origin is m itself). For a radius between max m_i = 4 and |m|_2 the
+// claim "infeasible within R" is true, and the dual must prove it up to |m|_2, not only up
+// to max m_i (a dual on one bound alone reaches only that).
+TEST(SolveRadius, EmptyBoxDualProvesTheTwoNormRadius) {
+  LmiParams p = helicopter(0.2, 0.3, true);
+  p.epsilon[0].min = 3.0;
+  p.epsilon[1].min = 4.0;
+  const double m = std::sqrt(9.0 + 16.0 + 4 * 0.01 * 0.01);
+  for (double R : {4.5, 5.0}) {
+    p.radius = R;
+    const Lmi lmi = build_lmi(p);
+    const SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+    ASSERT_EQ(r.status, SolveStatus::Infeasible) << r.info.message;
+    std::vector<Eigen::MatrixXd> Z;
+    for (const auto& d : r.dual) Z.push_back(d.Z);
+    const DualProof proof = prove_infeasible(lmi, Z);
+    ASSERT_TRUE(proof.proven) << proof.detail;
+    EXPECT_GE(proof.radius, R);
+    EXPECT_NEAR(proof.radius, m, 1e-12 * m);
+  }
+}
+
 TEST(SolveReasonNames, EveryReasonHasItsName) {
   EXPECT_STREQ(to_string(SolveReason::Decided), "decided");
   EXPECT_STREQ(to_string(SolveReason::IterationLimit), "iteration-limit");

@@ -567,7 +567,7 @@ TEST(VerifyInfeasible, DualBlocksMustMatchTheLmi) {
   EXPECT_EQ(failed(v), std::set<std::string>{"dual"}) << report(v);
 }
 
-// The claim is "no strictly feasible x with |x|_2 <= lmi.radius"; the proof reaches |x|_inf <= r.
+// The claim is "no strictly feasible x with |x|_2 <= lmi.radius"; the proof reaches |x|_2 <= r.
 // lmi.radius does not enter the LMI blocks, so the same Z serves a problem with another radius:
 // accepted below r, rejected above it.
 TEST(VerifyInfeasible, ProvenRadiusMustCoverTheProblemsRadius) {
@@ -582,7 +582,7 @@ TEST(VerifyInfeasible, ProvenRadiusMustCoverTheProblemsRadius) {
   rehash(cert);
   v = verify(cert);
   EXPECT_EQ(failed(v), std::set<std::string>{"dual"}) << report(v);
-  EXPECT_NE(find(v, "dual")->detail.find("infeasibility proven only within |x|_inf <= "),
+  EXPECT_NE(find(v, "dual")->detail.find("infeasibility proven only within |x|_2 <= "),
             std::string::npos)
       << find(v, "dual")->detail;
 }

@@ -32,8 +32,9 @@ struct Lmi;
 struct DualProof {
   bool proven = false;
   double objective_lower = 0.0;    // proven lower bound on sum_k <Z_k, F_k0>
-  double residual_l1_upper = 0.0;  // proven upper bound on sum_i |sum_k <Z_k, F_ki>|
-  double radius = 0.0;  // no x with |x|_inf <= radius makes every F_k(x) negative definite
+  double residual_l1_upper = 0.0;  // proven upper bound on |r|_1, r_i = sum_k <Z_k, F_ki>
+  double residual_l2_upper = 0.0;  // proven upper bound on |r|_2
+  double radius = 0.0;  // no x with |x|_2 <= radius makes every F_k(x) negative definite
   double relaxed_trace_upper = 0.0;  // upper bound on sum of tr(Z_k) over the relaxed blocks
   std::string detail;
 };
