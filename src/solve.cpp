@@ -449,7 +449,9 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
   const int nx = lmi.variables.count;
   res.x = p1.z.head(nx);
   res.t = p1.z[nx];
-  res.t_lower = res.t - p1.gap;
+  // t - m mu bounds t* only at a centre: when the path stopped off it (a centring that did not
+  // converge), there is no dual bound, and the lowest double says so.
+  res.t_lower = p1.ok ? res.t - p1.gap : std::numeric_limits<double>::lowest();
   res.info.outer_iterations = p1.outer;
   res.info.newton_iterations = p1.newton;
   res.info.mu = p1.mu;

@@ -422,6 +422,29 @@ TEST(SolveRadius, EmptyBoxDualProvesTheTwoNormRadius) {
   }
 }
 
+// t_lower = t - m mu is a bound on t* only at a centre. Starve the centring (few Newton
+// iterations, long steps in mu) so that the path stops off its centre with t < 0: the verdict
+// (feasible) stands, t still bounds t* from above, and no false dual bound is reported.
+TEST(SolveBounds, OffCentreStopReportsNoDualBound) {
+  const Lmi lmi = build_lmi(helicopter(0.01, 0.01, true));
+  const SolveResult ref = solve_lmi(lmi, Objective::Feasibility);
+  ASSERT_EQ(ref.status, SolveStatus::Feasible);
+  int off_centre = 0;
+  for (int max_newton : {5, 8})
+    for (double factor : {0.1, 0.02, 0.005}) {
+      SolverSettings s;
+      s.max_newton = max_newton;
+      s.mu_factor = factor;
+      const SolveResult r = solve_lmi(lmi, Objective::Feasibility, s);
+      if (r.status == SolveStatus::Inaccurate) continue;
+      EXPECT_EQ(r.status, SolveStatus::Feasible);
+      EXPECT_GE(r.t, ref.t_lower);
+      EXPECT_LE(r.t_lower, ref.t);
+      if (r.t_lower == std::numeric_limits<double>::lowest()) ++off_centre;
+    }
+  EXPECT_GT(off_centre, 0) << "no setting stopped off the centre: the test no longer tests that case";
+}
+
 TEST(SolveReasonNames, EveryReasonHasItsName) {
   EXPECT_STREQ(to_string(SolveReason::Decided), "decided");
   EXPECT_STREQ(to_string(SolveReason::IterationLimit), "iteration-limit");

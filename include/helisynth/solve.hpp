@@ -45,7 +45,7 @@ const char* to_string(LinearSolver);
 struct SolverSettings {
   double gap_tol = 1e-8;        // stop when m*mu <= gap_tol * max(1, |objective|)
   double mu_init = 1.0;         // first barrier weight
-  double mu_factor = 0.05;      // mu <- mu_factor * mu after each centring step
+  double mu_factor = 0.1;       // mu <- mu_factor * mu after each centring step (docs/PERFORMANCE.md)
   int max_outer = 80;           // centring steps
   int max_newton = 200;         // Ipopt iterations per centring step
   double newton_tol = 1e-10;    // Ipopt 'tol' (gradient norm of the centring objective)

@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -85,7 +86,12 @@ int run_synth(const SynthOptions& o) {
     log << "\n"
         << "  status: " << to_string(res.status)
         << (res.status == SolveStatus::Inaccurate ? std::string(" (") + to_string(res.info.reason) + ")" : "")
-        << "   t* = " << res.t << "  (dual bound " << res.t_lower << ")\n"
+        << "   t* = " << res.t;
+    if (res.t_lower == std::numeric_limits<double>::lowest())
+      log << "  (an upper bound; no dual bound: the path stopped off its centre)\n";
+    else
+      log << "  (dual bound " << res.t_lower << ")\n";
+    log
         << "  solver: " << res.info.outer_iterations << " centring steps, " << res.info.newton_iterations
         << " Newton iterations (" << res.info.engine << "), gap " << res.info.gap << ", "
         << res.info.seconds * 1e3 << " ms: " << res.info.message << "\n";
