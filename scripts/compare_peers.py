@@ -30,8 +30,11 @@ plus the whole helisynth process against the whole `reference_lmi.py solve` proc
 times (helisynth's whole process, from getrusage of the children, against cvxopt's
 solvers.sdp CPU time), which the machine's load distorts less than wall times.
 
+--scaling K: the paper's LMI at n = 1 ... 16 channels, helisynth (reduced and --no-reduce)
+against cvxopt, K alternating runs for n <= 6 and one above (cvxopt takes minutes at n = 16).
+
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
-                        [--paper-ratio K]
+                        [--paper-ratio K] [--scaling K [--scaling-n N ...]]
 Needs the Debian python (numpy, cvxopt) and the packages coinor-csdp, sdpa.
 """
 import argparse
@@ -227,6 +230,44 @@ def paper_ratio(args):
     return 0
 
 
+def scaling(args):
+    """The paper's LMI at n channels: helisynth (reduced, the default, and --no-reduce up to
+    n = 16) against cvxopt.solvers.sdp on the same LMI, runs alternating, medians."""
+    with open(os.path.join(ROOT, "problems", "aerospace2023.json")) as fh:
+        base = json.load(fh)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in args.scaling_n:
+            doc = json.loads(json.dumps(base))
+            doc["lmi"]["channels"] = n
+            doc.pop("controller", None)  # n != 4 is an observer-only problem
+            doc.pop("scenario", None)
+            doc.pop("gains", None)
+            path = os.path.join(tmp, "p%d.json" % n)
+            with open(path, "w") as fh:
+                json.dump(doc, fh)
+            runs = args.scaling if n <= 6 else 1  # cvxopt needs seconds to minutes above n = 6
+            h, hf, c, t = [], [], [], {}
+            for _ in range(runs):
+                r = solve_helisynth(args.helisynth, path, tmp)
+                rf = solve_helisynth(args.helisynth, path, tmp, ("--no-reduce",))
+                q = solve_cvxopt(problem_to_spec(doc))
+                h.append(r["solve"])
+                hf.append(rf["solve"])
+                c.append(q["solve"])
+                t = {"helisynth": r.get("t"), "helisynth_full": rf.get("t"), "cvxopt": q.get("t")}
+            med = statistics.median
+            row = {"n": n, "runs": runs, "helisynth_ms": 1e3 * med(h), "helisynth_full_ms": 1e3 * med(hf),
+                   "cvxopt_ms": 1e3 * med(c), "ratio": med(c) / med(h), "ratio_full": med(c) / med(hf), "t": t}
+            rows.append(row)
+            print("n = %2d  helisynth %8.2f ms  --no-reduce %9.2f ms  cvxopt %10.2f ms  ratio %7.1f / %6.1f"
+                  "  t* %.9f %.9f %.9f" % (n, row["helisynth_ms"], row["helisynth_full_ms"], row["cvxopt_ms"],
+                                           row["ratio"], row["ratio_full"], t["helisynth"], t["helisynth_full"],
+                                           t["cvxopt"]), file=sys.stderr, flush=True)
+    print(json.dumps(rows, indent=1))
+    return 0
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--helisynth", default=os.path.join(ROOT, "build", "helisynth"))
@@ -235,9 +276,14 @@ def main(argv):
     ap.add_argument("--json", action="store_true", help="JSON on stdout instead of the table")
     ap.add_argument("--paper-ratio", type=int, default=0, metavar="K",
                     help="only time the paper problem, K alternating runs per solver")
+    ap.add_argument("--scaling", type=int, default=0, metavar="K",
+                    help="only time the paper's LMI at n channels against cvxopt, K alternating runs (n <= 6)")
+    ap.add_argument("--scaling-n", type=int, nargs="+", default=[1, 2, 3, 4, 6, 8, 12, 16], metavar="N")
     args = ap.parse_args(argv)
     if args.paper_ratio > 0:
         return paper_ratio(args)
+    if args.scaling > 0:
+        return scaling(args)
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
