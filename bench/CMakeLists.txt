@@ -5,4 +5,6 @@ foreach(src ${HELISYNTH_BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE helisynth::core benchmark::benchmark)
   helisynth_warnings(${name})
   target_compile_definitions(${name} PRIVATE HELISYNTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The barrier's derivatives are benchmarked on their own (internal header in src/).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
 endforeach()

@@ -6,10 +6,14 @@
 // including every fixed cost of the solve).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include <Eigen/Eigenvalues>
 
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
+#include "barrier.hpp"
 
 namespace {
 
@@ -69,6 +73,27 @@ BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->A
 BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, true)->Name("BM_FeasibleReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
+// One evaluation of the full-n barrier with its gradient and Hessian (what each Newton
+// iteration asks of src/barrier.cpp), at x = 0 and t one above the largest eigenvalue.
+void BM_BarrierDerivatives(benchmark::State& state) {
+  const Lmi lmi = build_lmi(feasible_params(static_cast<int>(state.range(0))));
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(lmi.variables.count + 1);
+  double top = -1e300;
+  for (const auto& b : lmi.blocks)
+    if (b.relaxed) top = std::max(top, Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(b.evaluate(z.head(lmi.variables.count))).eigenvalues().maxCoeff());
+  for (int e : lmi.variables.eps)
+    if (e >= 0) z[e] = 1.0;
+  z[lmi.variables.count] = top + 2.0;
+  detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, 0.5, 0.0, 1e3);
+  for (auto _ : state) {
+    if (!f.evaluate(z.data())) state.SkipWithError("outside the domain");
+    benchmark::DoNotOptimize(f.gradient().data());
+    benchmark::DoNotOptimize(f.hessian().data());
+  }
+  state.counters["variables"] = lmi.variables.count;
+}
+BENCHMARK(BM_BarrierDerivatives)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
 
 // problems/default.json's LMI for each objective (0 feasibility, 1 max-decay, 2 analytic centre).
 void BM_DefaultObjective(benchmark::State& state) {

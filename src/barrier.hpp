@@ -3,6 +3,7 @@
 // minimises it. Only ipopt_backend.cpp knows the engine is Ipopt.
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -16,6 +17,23 @@ enum class BarrierMode {
   Feasibility,  // z = (x, t): relaxed blocks t I - F_k(x) > 0, objective t
   MaxDecay,     // z = x: relaxed blocks -margin I - F_k(x) > 0, objective -gamma
   Centre,       // z = x: relaxed blocks -margin I - F_k(x) > 0, no linear objective
+};
+
+// Kronecker structure. A matrix variable V (n x n: P1, P2, P3, X, Y) enters block k as
+//   F_k(dV) = sum_t c_t (E_{a_t} dV E_{b_t}^T + E_{b_t} dV^T E_{a_t}^T),
+// E_a = e_a (x) I_n the a-th n-row slice of the block, so the Hessian of two matrix variables
+// is a sum of Kronecker products of n x n sub-blocks of S_k^-1 (barrier.cpp). The terms are
+// read off the sparse F_i and every F_i of the variable is checked against them; a block
+// where that fails is assembled entry by entry from the row sets instead.
+struct KronTerm {
+  double c;
+  int a;
+  int b;
+};
+struct MatrixGroup {
+  int offset;  // first variable of V in x
+  int count;   // n^2 (full) or n(n+1)/2 (symmetric: upper triangle row by row)
+  bool symmetric;
 };
 
 /// phi(z) = c^T z + mu * ( -sum_k w_k log det S_k(z) - log(1 - x^T D x / R^2) ), with S_k = t I - F_k(x)
@@ -42,6 +60,9 @@ class BarrierFunction {
   const Eigen::MatrixXd& hessian();
   /// S_k^-1 of every block at the last evaluated z.
   std::vector<Eigen::MatrixXd> inverses() const;
+  /// Number of blocks whose Hessian is assembled from Kronecker products (the others go
+  /// entry by entry); for tests.
+  int kronecker_blocks() const;
   /// Number of log terms counted with multiplicity (and block weight): the duality gap is
   /// this times mu.
   double barrier_degree() const;
@@ -77,6 +98,20 @@ class BarrierFunction {
   Eigen::MatrixXd hess_;
   // Per block, the variables with a non-empty coefficient matrix (for the sparse Hessian).
   std::vector<std::vector<int>> active_;
+
+  // Per block: Kronecker terms of the matrix variables (KronTerm), or the row-set route.
+  struct BlockPlan {
+    bool kronecker = false;
+    std::vector<std::pair<int, std::vector<KronTerm>>> groups;  // (index into groups_, terms)
+    std::vector<int> loose;  // active variables outside the matrix variables (gamma, eps)
+  };
+  bool detect_terms(const AffineBlock& b, const MatrixGroup& g, std::vector<KronTerm>& terms) const;
+  void add_kronecker_block(std::size_t k, double muk);
+  void add_row_set_block(std::size_t k, double muk);
+  std::vector<MatrixGroup> groups_;
+  std::vector<BlockPlan> plan_;
+  // Work space of the Kronecker assembly.
+  Eigen::MatrixXd A1_, B1_, A2_, B2_, R1_, R2_, Hfull_, Hfold_, Z_;
   // For the Hessian, per block and active variable: the rows F_i touches, the row slot of
   // each entry of F_i, and a buffer for those rows of F_i S^-1.
   struct RowSet {
