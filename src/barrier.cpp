@@ -313,15 +313,16 @@ void BarrierFunction::add_kronecker_block(std::size_t k, double muk) {
         R1_.noalias() = B1_.middleRows(l * n, n) * A1_.transpose();
         R2_.noalias() = B2_ * A2_.middleRows(l * n, n).transpose();
         for (int kk = 0; kk < n; ++kk) {
-          Hfull_ = R1_.middleCols(kk * n, n) + R2_.middleRows(kk * n, n);  // C_kl
           const int r = index_of(GV, kk, l);
           if (GU.symmetric) {
+            Hfull_ = R1_.middleCols(kk * n, n) + R2_.middleRows(kk * n, n);  // C_kl
             for (int q = 0; q < GU.count; ++q) {
               const auto [i, j] = rows_u[static_cast<std::size_t>(q)];
               target(q, r) += i == j ? Hfull_(i, i) : Hfull_(j, i) + Hfull_(i, j);
             }
           } else {
-            target.col(r) += Eigen::Map<const Eigen::VectorXd>(Hfull_.data(), n2);
+            for (int i = 0; i < n; ++i)  // column i of C_kl is rows U[i, .] of the target
+              target.col(r).segment(i * n, n) += R1_.col(kk * n + i) + R2_.col(i).segment(kk * n, n);
           }
         }
       }
