@@ -70,9 +70,12 @@ void BM_Solve(benchmark::State& state) {
   record(state, lmi, r);
 }
 BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, true)->Name("BM_FeasibleReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+// n = 32 (4135 variables, a 4135 x 4135 dense Newton system) takes about a minute: one
+// iteration per repetition.
+BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(32)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // One evaluation of the full-n barrier with its gradient and Hessian (what each Newton
 // iteration asks of src/barrier.cpp), at x = 0 and t one above the largest eigenvalue.

@@ -110,7 +110,8 @@ int BarrierFunction::kronecker_blocks() const {
   return count;
 }
 
-BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, double margin, double radius)
+BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, double margin, double radius,
+                                 HessianRoute route)
     : lmi_(lmi),
       mode_(mode),
       mu_(mu),
@@ -132,7 +133,11 @@ BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, do
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
     for (int i = 0; i < nx_; ++i)
       if (!lmi.blocks[k].F[static_cast<std::size_t>(i)].empty()) active_[k].push_back(i);
-  groups_ = matrix_groups(lmi.variables);
+  // Measured (BM_BarrierDerivatives): the entry route is faster up to n = 3 (n = 1: 4 us
+  // against 10 us), the Kronecker route from n = 4 on (n = 16: 2x, n = 32: 4x).
+  constexpr int kKroneckerFromN = 4;
+  if (route == HessianRoute::Kronecker || (route == HessianRoute::Automatic && lmi.variables.n >= kKroneckerFromN))
+    groups_ = matrix_groups(lmi.variables);
   plan_.resize(lmi.blocks.size());
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     BlockPlan& plan = plan_[k];

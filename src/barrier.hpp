@@ -36,6 +36,11 @@ struct MatrixGroup {
   bool symmetric;
 };
 
+/// How the Hessian is assembled: Kronecker products where the structure allows (Automatic
+/// does so for n >= 4, where it is faster: docs/PERFORMANCE.md), or entry by entry from the
+/// row sets of the F_i (the general route). Both give the same matrix up to rounding.
+enum class HessianRoute { Automatic, Kronecker, Entries };
+
 /// phi(z) = c^T z + mu * ( -sum_k w_k log det S_k(z) - log(1 - x^T D x / R^2) ), with S_k = t I - F_k(x)
 /// (Feasibility, relaxed), -margin I - F_k(x) (other modes, relaxed), -F_k(x) (hard bounds),
 /// w_k = lmi.block_weight[k] and D = diag(lmi.norm_weight) (ones for an ordinary Lmi).
@@ -44,7 +49,8 @@ struct MatrixGroup {
 /// sum_k <Z_k, F_ki> (+ the radius term) with Z_k = mu w_k S_k^-1.
 class BarrierFunction {
  public:
-  BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, double margin, double radius);
+  BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, double margin, double radius,
+                  HessianRoute route = HessianRoute::Automatic);
 
   int dimension() const { return nz_; }
   /// c of phi = c^T z + mu * barrier: e_t (Feasibility), -e_gamma (MaxDecay), 0 (Centre).

@@ -82,10 +82,11 @@ Eigen::VectorXd random_point(std::mt19937& rng, const Lmi& lmi) {
   return z;
 }
 
-void expect_hessian_matches(const Lmi& lmi, const Eigen::VectorXd& z, int kronecker_blocks) {
+void expect_hessian_matches(const Lmi& lmi, const Eigen::VectorXd& z, int kronecker_blocks,
+                            detail::HessianRoute route = detail::HessianRoute::Kronecker) {
   const double mu = 0.7;
   const double radius = 20.0;
-  detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, mu, 0.0, radius);
+  detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, mu, 0.0, radius, route);
   EXPECT_EQ(f.kronecker_blocks(), kronecker_blocks);
   ASSERT_TRUE(f.evaluate(z.data()));
   const Eigen::MatrixXd H = f.hessian();
@@ -95,15 +96,27 @@ void expect_hessian_matches(const Lmi& lmi, const Eigen::VectorXd& z, int kronec
   EXPECT_EQ((H - H.transpose()).cwiseAbs().maxCoeff(), 0.0);
 }
 
-// The four blocks with matrix variables (M, P, P1-eps5, P3-eps6) take the Kronecker route.
+// The four blocks with matrix variables (M, P, P1-eps5, P3-eps6) take the Kronecker route
+// (forced: Automatic uses it from n = 4 on); the entry route on the same data too.
 TEST(BarrierHessian, KroneckerAssemblyMatchesTheDefinitionOnRandomData) {
   std::mt19937 rng(2023);
   for (int n : {1, 2, 3})
     for (bool free_eps : {false, true})
       for (LmiLayout layout : {LmiLayout::Corrected, LmiLayout::AsPrinted}) {
         const Lmi lmi = build_lmi(random_params(rng, n, free_eps, layout));
-        expect_hessian_matches(lmi, random_point(rng, lmi), 4);
+        const Eigen::VectorXd z = random_point(rng, lmi);
+        expect_hessian_matches(lmi, z, 4);
+        expect_hessian_matches(lmi, z, 0, detail::HessianRoute::Entries);
       }
+}
+
+// Automatic: the entry route below n = 4, Kronecker from n = 4 (n = 4 checked here too).
+TEST(BarrierHessian, AutomaticRouteByChannelCount) {
+  std::mt19937 rng(5);
+  for (int n : {3, 4}) {
+    const Lmi lmi = build_lmi(random_params(rng, n, true, LmiLayout::Corrected));
+    expect_hessian_matches(lmi, random_point(rng, lmi), n >= 4 ? 4 : 0, detail::HessianRoute::Automatic);
+  }
 }
 
 // Block and norm weights (as in a symmetry reduction) on the same data.
