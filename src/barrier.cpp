@@ -333,31 +333,31 @@ void BarrierFunction::add_kronecker_block(std::size_t k, double muk) {
       }
     }
   }
-  // Pairs with a loose variable s: tr(W F_i W F_s) = <F_i, Z_s>, Z_s = W F_s W formed from the
-  // columns F_s touches.
+  // Pairs with a loose variable s (gamma, eps: F_s touches few rows R_s):
+  //   tr(W F_i W F_s) = sum_{(a,b) in F_i} F_i(a,b) (W F_s W)(b,a),
+  //   (W F_s W)(b,a) = sum_{c in R_s} W(c,b) T(c,a),  T = (F_s W)(R_s, :),
+  // a dot product of length |R_s| per entry of F_i (a dense W F_s W would cost m^2 |R_s|).
   const AffineBlock& b = lmi_.blocks[k];
   const auto& act = active_[k];
   for (int s : plan.loose) {
     const auto& Fs = b.F[static_cast<std::size_t>(s)];
-    std::vector<int> cols;
-    for (const auto& e : Fs) cols.push_back(e.col);
-    std::sort(cols.begin(), cols.end());
-    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
-    const Eigen::Index nc = static_cast<Eigen::Index>(cols.size());
-    Eigen::MatrixXd Wc(W.rows(), nc);
-    for (Eigen::Index q = 0; q < nc; ++q) Wc.col(q) = W.col(cols[static_cast<std::size_t>(q)]);
-    Eigen::MatrixXd Fd = Eigen::MatrixXd::Zero(nc, nc);
+    std::vector<int> rows;
+    for (const auto& e : Fs) rows.push_back(e.row);
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    const Eigen::Index nr = static_cast<Eigen::Index>(rows.size());
+    A1_.resize(nr, W.cols());  // W(R_s, :) = W(:, R_s)^T
+    for (Eigen::Index q = 0; q < nr; ++q) A1_.row(q) = W.col(rows[static_cast<std::size_t>(q)]).transpose();
+    B1_.setZero(nr, W.cols());  // T
     for (const auto& e : Fs) {
-      const auto r = std::lower_bound(cols.begin(), cols.end(), e.row) - cols.begin();
-      const auto c = std::lower_bound(cols.begin(), cols.end(), e.col) - cols.begin();
-      Fd(r, c) += e.value;
+      const auto r = std::lower_bound(rows.begin(), rows.end(), e.row) - rows.begin();
+      B1_.row(r) += e.value * W.col(e.col).transpose();
     }
-    Z_.noalias() = Wc * (Fd * Wc.transpose());
     for (int i : act) {
       const bool i_loose = std::binary_search(plan.loose.begin(), plan.loose.end(), i);
       if (i_loose && i > s) continue;  // that pair is done when s = i
       double h = 0.0;
-      for (const auto& e : b.F[static_cast<std::size_t>(i)]) h += e.value * Z_(e.row, e.col);
+      for (const auto& e : b.F[static_cast<std::size_t>(i)]) h += e.value * A1_.col(e.col).dot(B1_.col(e.row));
       hess_(std::max(i, s), std::min(i, s)) += muk * h;
     }
   }

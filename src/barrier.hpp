@@ -117,7 +117,7 @@ class BarrierFunction {
   std::vector<MatrixGroup> groups_;
   std::vector<BlockPlan> plan_;
   // Work space of the Kronecker assembly.
-  Eigen::MatrixXd A1_, B1_, A2_, B2_, R1_, R2_, Hfull_, Hfold_, Z_;
+  Eigen::MatrixXd A1_, B1_, A2_, B2_, R1_, R2_, Hfull_;
   // For the Hessian, per block and active variable: the rows F_i touches, the row slot of
   // each entry of F_i, and a buffer for those rows of F_i S^-1.
   struct RowSet {
