@@ -96,6 +96,16 @@ void BM_BarrierDerivatives(benchmark::State& state) {
   }
   state.counters["variables"] = lmi.variables.count;
 }
+// Constructing the barrier (structure detection, buffers): once per centring step.
+void BM_BarrierSetup(benchmark::State& state) {
+  const Lmi lmi = build_lmi(feasible_params(static_cast<int>(state.range(0))));
+  for (auto _ : state) {
+    detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, 0.5, 0.0, 1e3);
+    benchmark::DoNotOptimize(f.dimension());
+  }
+}
+BENCHMARK(BM_BarrierSetup)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK(BM_BarrierDerivatives)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
 
 // problems/default.json's LMI for each objective (0 feasibility, 1 max-decay, 2 analytic centre).
