@@ -133,8 +133,9 @@ BarrierFunction::BarrierFunction(const Lmi& lmi, BarrierMode mode, double mu, do
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k)
     for (int i = 0; i < nx_; ++i)
       if (!lmi.blocks[k].F[static_cast<std::size_t>(i)].empty()) active_[k].push_back(i);
-  // Measured (BM_BarrierDerivatives): the entry route is faster up to n = 3 (n = 1: 4 us
-  // against 10 us), the Kronecker route from n = 4 on (n = 16: 2x, n = 32: 4x).
+  // Measured (BM_BarrierDerivatives): at n = 1 the entry route takes 4 us against 10 us; at
+  // n = 4 the two are even (78 / 81 us); from n = 8 on the Kronecker route wins (n = 16: 2.5x,
+  // n = 32: 4.6x).
   constexpr int kKroneckerFromN = 4;
   if (route == HessianRoute::Kronecker || (route == HessianRoute::Automatic && lmi.variables.n >= kKroneckerFromN))
     groups_ = matrix_groups(lmi.variables);

@@ -37,7 +37,7 @@ struct MatrixGroup {
 };
 
 /// How the Hessian is assembled: Kronecker products where the structure allows (Automatic
-/// does so for n >= 4, where it is faster: docs/PERFORMANCE.md), or entry by entry from the
+/// does so for n >= 4, where it is as fast or faster: docs/PERFORMANCE.md), or entry by entry from the
 /// row sets of the F_i (the general route). Both give the same matrix up to rounding.
 enum class HessianRoute { Automatic, Kronecker, Entries };
 
