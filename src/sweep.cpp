@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
 #include <exception>
 #include <fstream>
 #include <map>
@@ -27,7 +28,7 @@
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
-#include "helisynth/schemas_embedded.hpp"
+#include "helisynth/problem_edit.hpp"
 #include "helisynth/sha256.hpp"
 
 namespace helisynth {
@@ -92,139 +93,6 @@ double round15(double v) {
 }
 
 // ------------------------------------------------------------------------------------------
-// Keys: walking the document, and the schema where the document leaves a field at its default.
-
-std::vector<std::string> key_tokens(const std::string& key) {
-  if (key.empty()) throw InputError("", "--vary: empty KEY");
-  std::vector<std::string> tokens = split(key, '.');
-  for (const std::string& t : tokens) {
-    if (t.empty()) throw InputError("", "--vary key '" + key + "': empty component");
-  }
-  return tokens;
-}
-
-std::string pointer_of(const std::vector<std::string>& tokens, std::size_t count) {
-  std::string p;
-  for (std::size_t i = 0; i < count; ++i) p += "/" + tokens[i];
-  return p.empty() ? "/" : p;
-}
-
-std::string field_list(const json& object) {
-  std::string names;
-  for (auto it = object.begin(); it != object.end(); ++it) names += (names.empty() ? "" : ", ") + it.key();
-  return names.empty() ? "(none)" : names;
-}
-
-bool is_scalar(const json& v) { return v.is_number() || v.is_string() || v.is_boolean(); }
-
-// The plain subschemas at one place of the problem schema ($ref followed; of a oneOf/anyOf,
-// the branches whose type admits `value`, the document's value there).
-void expand_schema(const json& root, const json& schema, const json* value, std::vector<const json*>& out,
-                   int depth = 0) {
-  if (depth > 16 || !schema.is_object()) return;
-  if (const auto ref = schema.find("$ref"); ref != schema.end() && ref->is_string()) {
-    const std::string& target = ref->get_ref<const std::string&>();
-    const json::json_pointer pointer(target.substr(1));
-    if (target.rfind("#/", 0) == 0 && root.contains(pointer)) expand_schema(root, root.at(pointer), value, out, depth + 1);
-    return;
-  }
-  for (const char* combinator : {"oneOf", "anyOf"}) {
-    if (const auto branches = schema.find(combinator); branches != schema.end()) {
-      for (const json& branch : *branches) expand_schema(root, branch, value, out, depth + 1);
-      return;
-    }
-  }
-  if (value != nullptr) {
-    const auto type = schema.find("type");
-    if (type != schema.end() && type->is_string()) {
-      const std::string& t = type->get_ref<const std::string&>();
-      if ((t == "object") != value->is_object() || (t == "array") != value->is_array()) return;
-    }
-  }
-  out.push_back(&schema);
-}
-
-// Whether the problem schema lets the object at `tokens[0..depth)` (whose document value is
-// `parent`) have the scalar field `tokens[depth]`: the walk follows the document's values, so
-// a oneOf is resolved by the form the document uses.
-bool schema_allows_scalar_field(const json& doc, const std::vector<std::string>& tokens, std::size_t depth) {
-  const json root = json::parse(schemas::kProblem);
-  std::vector<const json*> here;
-  const json* value = &doc;
-  expand_schema(root, root, value, here);
-  for (std::size_t i = 0; i <= depth; ++i) {
-    const std::string& token = tokens[i];
-    const json* next_value = nullptr;
-    if (i < depth) {
-      next_value = value->is_object() ? &value->at(token) : &value->at(std::stoul(token));
-    }
-    std::vector<const json*> next;
-    for (const json* s : here) {
-      if (const auto props = s->find("properties"); props != s->end() && props->contains(token)) {
-        expand_schema(root, props->at(token), next_value, next);
-      } else if (const auto items = s->find("items"); items != s->end() && value->is_array()) {
-        expand_schema(root, *items, next_value, next);
-      }
-    }
-    here = std::move(next);
-    if (i < depth) value = next_value;
-  }
-  for (const json* s : here) {
-    const auto type = s->find("type");
-    if (type != s->end() && type->is_string()) {
-      const std::string& t = type->get_ref<const std::string&>();
-      if (t == "number" || t == "integer" || t == "string" || t == "boolean") return true;
-    }
-  }
-  return false;
-}
-
-// The value KEY names in `doc`, or nullptr when it is a schema-allowed scalar the document
-// omits (to be created in `*parent_out` under `*field_out`). InputError otherwise.
-json* resolve(json& doc, const std::string& key, json** parent_out, std::string* field_out) {
-  const std::vector<std::string> tokens = key_tokens(key);
-  json* cur = &doc;
-  for (std::size_t i = 0; i < tokens.size(); ++i) {
-    const std::string& token = tokens[i];
-    const std::string where = pointer_of(tokens, i);
-    if (cur->is_object()) {
-      const auto it = cur->find(token);
-      if (it != cur->end()) {
-        cur = &*it;
-        continue;
-      }
-      if (i + 1 == tokens.size() && schema_allows_scalar_field(doc, tokens, i)) {
-        *parent_out = cur;
-        *field_out = token;
-        return nullptr;
-      }
-      throw InputError("", "--vary key '" + key + "': the problem has no '" + token + "' in " + where +
-                               " (there: " + field_list(*cur) + ")");
-    }
-    if (cur->is_array()) {
-      if (!is_integer_literal(token) || token[0] == '-' || token[0] == '+' ||
-          std::stoull(token) >= cur->size()) {
-        throw InputError("", "--vary key '" + key + "': '" + token + "' is not an index of the array " + where +
-                                 " (" + std::to_string(cur->size()) + " elements)");
-      }
-      cur = &(*cur)[std::stoul(token)];
-      continue;
-    }
-    throw InputError("", "--vary key '" + key + "': " + where + " is a single value, it has no '" + token + "'");
-  }
-  if (cur->is_object()) {
-    throw InputError("", "--vary key '" + key + "' names an object; name one of its fields (" + field_list(*cur) + ")");
-  }
-  if (cur->is_array()) {
-    if (cur->empty() || !std::all_of(cur->begin(), cur->end(), is_scalar)) {
-      throw InputError("", "--vary key '" + key + "' names an array whose elements are not all numbers; name one element (" +
-                               key + ".0, ...)");
-    }
-  }
-  return cur;
-}
-
-// ------------------------------------------------------------------------------------------
 // Records
 
 double spectral_norm(const Eigen::MatrixXd& m) {
@@ -246,7 +114,8 @@ json empty_record(const SweepPlan& plan, std::size_t index) {
   for (std::size_t a = 0; a < point.size(); ++a) values[plan.grid().axes()[a].key] = point[a];
   json r = {{"index", index}, {"values", values}, {"status", nullptr}, {"t", nullptr},
             {"gamma", nullptr}, {"eps", nullptr}, {"M1", nullptr}, {"M2", nullptr},
-            {"L1_norm", nullptr}, {"L2_norm", nullptr}, {"seconds", nullptr}, {"error", nullptr}};
+            {"L1_norm", nullptr}, {"L2_norm", nullptr}, {"warm", nullptr}, {"newton", nullptr},
+            {"seconds", nullptr}, {"error", nullptr}};
   if (plan.options().synthesis.replay) r["replay"] = nullptr;
   return r;
 }
@@ -341,7 +210,11 @@ Axis parse_vary(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos) throw InputError("", "--vary '" + text + "': expected KEY=SPEC");
   Axis axis{text.substr(0, eq), parse_spec(text.substr(eq + 1))};
-  key_tokens(axis.key);
+  const std::string& key = axis.key;
+  if (key.empty()) throw InputError("", "--vary '" + text + "': empty KEY");
+  if (key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos) {
+    throw InputError("", "--vary key '" + key + "': empty segment");
+  }
   return axis;
 }
 
@@ -384,40 +257,30 @@ std::vector<json> Grid::point(std::size_t index) const {
   return values;
 }
 
-void check_key(const json& doc, const std::string& key) {
-  json copy = doc;
-  json* parent = nullptr;
-  std::string field;
-  resolve(copy, key, &parent, &field);
-}
-
-void apply_key(json& doc, const std::string& key, const json& value) {
-  json* parent = nullptr;
-  std::string field;
-  json* target = resolve(doc, key, &parent, &field);
-  if (target == nullptr) {
-    (*parent)[field] = value;
-  } else if (target->is_array()) {
-    for (json& element : *target) element = value;
-  } else {
-    *target = value;
-  }
-}
-
 SweepPlan::SweepPlan(json base, Grid grid, SweepOptions options)
     : base_(std::move(base)), grid_(std::move(grid)), options_(std::move(options)) {
   if (options_.jobs < 1) throw InputError("", "sweep: -j must be at least 1");
+  if (options_.warm_block < 1) throw InputError("", "sweep: --warm-block must be at least 1");
+  if (!(options_.warm_mu > 0.0) || !std::isfinite(options_.warm_mu)) {
+    throw InputError("", "sweep: the warm-start barrier weight must be positive and finite");
+  }
   if (options_.shard_count < 1 || options_.shard_index >= options_.shard_count) {
     throw InputError("", "sweep: --shard I/N needs 0 <= I < N, got " + std::to_string(options_.shard_index) + "/" +
                              std::to_string(options_.shard_count));
   }
-  for (const Axis& axis : grid_.axes()) check_key(base_, axis.key);
+  for (const Axis& axis : grid_.axes()) {
+    try {
+      pointers_.push_back(resolve_key(base_, axis.key, KeyValue::Scalar));
+    } catch (const InputError& e) {
+      throw InputError(e.path(), "--vary " + e.reason());
+    }
+  }
 }
 
 json SweepPlan::point_document(std::size_t index) const {
   json doc = base_;
   const std::vector<json> values = grid_.point(index);
-  for (std::size_t a = 0; a < values.size(); ++a) apply_key(doc, grid_.axes()[a].key, values[a]);
+  for (std::size_t a = 0; a < values.size(); ++a) set_at(doc, pointers_[a], values[a]);
   return doc;
 }
 
@@ -442,6 +305,7 @@ json SweepPlan::header() const {
                   {"max_outer", s.solver.max_outer}, {"max_newton", s.solver.max_newton},
                   {"newton_tol", s.solver.newton_tol}}},
       {"replay", s.replay},
+      {"warm", {{"block", options_.warm_block}, {"mu", options_.warm_mu}}},
       {"replay_settings", {{"integrator", r.integrator}, {"rtol", r.rtol}, {"atol", r.atol}, {"step", r.step},
                            {"max_steps", r.max_steps}}}};
   return {{"helisynth_sweep", 1},
@@ -451,6 +315,7 @@ json SweepPlan::header() const {
           {"axes", axes},
           {"zip", grid_.zip()},
           {"replay", s.replay},
+          {"warm_block", options_.warm_block},
           {"shard", {options_.shard_index, options_.shard_count}}};
 }
 
@@ -468,9 +333,19 @@ json SweepPlan::failed_record(std::size_t index, const std::string& error) const
   return record;
 }
 
-json SweepPlan::run_point(std::size_t index) const {
+std::size_t SweepPlan::anchor(std::size_t index) const {
+  // Blocks never cross a row of the last axis: the first point of the next row is the far end
+  // of the last one. Zip grids are one row.
+  const std::size_t row = grid_.zip() ? grid_.size() : grid_.axes().back().values.size();
+  const std::size_t within = index % row;
+  return index - within % options_.warm_block;
+}
+
+PointRun SweepPlan::run_point(std::size_t index, const Eigen::VectorXd& warm_from) const {
   const auto start = std::chrono::steady_clock::now();
-  json record = empty_record(*this, index);
+  PointRun run;
+  json& record = run.record;
+  record = empty_record(*this, index);
   try {
     Problem problem;
     try {
@@ -478,16 +353,27 @@ json SweepPlan::run_point(std::size_t index) const {
     } catch (const InputError& e) {
       record["status"] = "invalid";
       record["error"] = e.what();
-      return record;
+      return run;
     }
-    const Synthesis synthesis = synthesise(problem, options_.synthesis);
-    const Certificate& cert = synthesis.certificate;
+    // The replay after the solution is kept, so that a replay that throws leaves the block the
+    // same start as anchor_solution() gives it.
+    SynthesisOptions options = options_.synthesis;
+    options.replay = false;
+    Synthesis synthesis = warm_from.size() > 0 ? synthesise(problem, options, WarmStart{warm_from, options_.warm_mu})
+                                               : synthesise(problem, options);
+    run.x = synthesis.result.x;
+    Certificate& cert = synthesis.certificate;
+    if (options_.synthesis.replay && cert.status == SolveStatus::Feasible && problem.scenario && problem.controller) {
+      cert.replay = replay(problem, cert, options_.synthesis.replay_settings);
+    }
     record["status"] = json(cert.status);
     record["t"] = cert.t;
     record["gamma"] = cert.decision.gamma;
     record["eps"] = cert.decision.epsilon;
     record["M1"] = cert.lmi_data.M1;
     record["M2"] = cert.lmi_data.M2;
+    record["warm"] = synthesis.result.info.warm_started;
+    record["newton"] = synthesis.result.info.newton_iterations;
     if (cert.status == SolveStatus::Feasible) {
       record["L1_norm"] = spectral_norm(cert.gains.L1);
       record["L2_norm"] = spectral_norm(cert.gains.L2);
@@ -506,7 +392,18 @@ json SweepPlan::run_point(std::size_t index) const {
     record["error"] = std::string("internal error: ") + e.what();
   }
   record["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return record;
+  return run;
+}
+
+Eigen::VectorXd SweepPlan::anchor_solution(std::size_t index) const {
+  try {
+    const Problem problem = problem_from_json(point_document(index));
+    SynthesisOptions options = options_.synthesis;
+    options.replay = false;  // x does not depend on the replay
+    return synthesise(problem, options).result.x;
+  } catch (const std::exception&) {
+    return {};  // its block starts cold, as it would behind an invalid anchor
+  }
 }
 
 namespace {
@@ -529,7 +426,47 @@ std::string death_text(int status) {
   return "status " + std::to_string(status);
 }
 
-// A worker process: it reads a position k in `indices` per line and answers "k record".
+// Positions [first, last) of `indices` that share one anchor. cold: run without the anchor's
+// solution (a worker died before it had solved the anchor; solving it again could kill the
+// next one).
+struct Block {
+  std::size_t first = 0, last = 0;
+  bool cold = false;
+};
+
+std::deque<Block> make_blocks(const SweepPlan& plan, const std::vector<std::size_t>& indices) {
+  std::deque<Block> blocks;
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    if (k == 0 || plan.anchor(indices[k]) != plan.anchor(indices[k - 1])) {
+      blocks.push_back({k, k + 1, false});
+    } else {
+      blocks.back().last = k + 1;
+    }
+  }
+  return blocks;
+}
+
+// Runs a block in order: anchor_solved() once the start is known when the anchor is not one of
+// the block's points, done(k, record) for each position k.
+template <class Done, class AnchorSolved>
+void run_block(const SweepPlan& plan, const std::vector<std::size_t>& indices, const Block& block, Done&& done,
+               AnchorSolved&& anchor_solved) {
+  Eigen::VectorXd start;
+  std::size_t k = block.first;
+  const std::size_t anchor = plan.anchor(indices[k]);
+  if (anchor == indices[k]) {
+    PointRun run = plan.run_point(anchor);
+    start = std::move(run.x);
+    done(k++, run.record);
+  } else if (!block.cold) {
+    start = plan.anchor_solution(anchor);
+    anchor_solved();
+  }
+  for (; k < block.last; ++k) done(k, plan.run_point(indices[k], start).record);
+}
+
+// A worker process: it reads a block "first last cold" per line and answers "k record" for
+// each of its points, and "A" when it has solved an anchor that is not one of them.
 [[noreturn]] void worker_main(int fd, const SweepPlan& plan, const std::vector<std::size_t>& indices) {
   std::string pending;
   char buffer[256];
@@ -538,20 +475,32 @@ std::string death_text(int status) {
     while ((eol = pending.find('\n')) == std::string::npos) {
       const ssize_t got = ::read(fd, buffer, sizeof buffer);
       if (got < 0 && errno == EINTR) continue;
-      if (got <= 0) _exit(0);  // no more points (or the parent is gone)
+      if (got <= 0) _exit(0);  // no more blocks (or the parent is gone)
       pending.append(buffer, static_cast<std::size_t>(got));
     }
-    const std::size_t k = std::stoul(pending.substr(0, eol));
+    std::istringstream line(pending.substr(0, eol));
     pending.erase(0, eol + 1);
-    if (!send_all(fd, std::to_string(k) + " " + plan.run_point(indices[k]).dump() + "\n")) _exit(3);
+    Block block;
+    int cold = 0;
+    line >> block.first >> block.last >> cold;
+    block.cold = cold != 0;
+    run_block(
+        plan, indices, block,
+        [&](std::size_t k, const json& record) {
+          if (!send_all(fd, std::to_string(k) + " " + record.dump() + "\n")) _exit(3);
+        },
+        [&]() {
+          if (!send_all(fd, "A\n")) _exit(3);
+        });
   }
 }
 
 struct Worker {
   pid_t pid = -1;
   int fd = -1;
-  std::string pending;                  // read, not yet a whole line
-  std::optional<std::size_t> assigned;  // position in `indices` it was sent
+  std::string pending;         // read, not yet a whole line
+  std::optional<Block> block;  // what it was sent, less the points it has answered
+  bool anchor_solved = false;  // the block's start is known, or not needed (cold)
 };
 
 }  // namespace
@@ -559,26 +508,34 @@ struct Worker {
 void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                const std::function<void(const json&)>& emit) {
   const std::size_t n = indices.size();
-  const std::size_t jobs = std::min<std::size_t>(plan.options().jobs, n);
+  std::deque<Block> queue = make_blocks(plan, indices);
+  const std::size_t jobs = std::min<std::size_t>(plan.options().jobs, queue.size());
   if (jobs <= 1) {
-    for (std::size_t k = 0; k < n; ++k) emit(plan.run_point(indices[k]));
+    for (const Block& block : queue) {
+      run_block(plan, indices, block, [&](std::size_t, const json& record) { emit(record); }, [] {});
+    }
     return;
   }
-  // The parent hands out one point at a time over each worker's socket, so it always knows
-  // which point a worker holds: a worker that dies costs exactly that point (an error record)
-  // and is replaced, and a slow point holds up no static share of the others.
+  // The parent hands out one block at a time over each worker's socket, so it always knows
+  // which point a worker is running: a worker that dies costs exactly that point (an error
+  // record), the rest of its block goes to its replacement, and a slow block holds up no
+  // static share of the others.
   std::vector<Worker> workers;
   std::vector<std::optional<json>> done(n);
-  std::size_t next = 0;
 
   auto assign = [&](Worker& w) {
-    w.assigned.reset();
-    if (next >= n) {
-      ::shutdown(w.fd, SHUT_WR);  // no more points: the worker exits
+    w.block.reset();
+    w.anchor_solved = false;
+    if (queue.empty()) {
+      ::shutdown(w.fd, SHUT_WR);  // no more blocks: the worker exits
       return;
     }
-    w.assigned = next++;
-    send_all(w.fd, std::to_string(*w.assigned) + "\n");  // a dead worker is noticed on read
+    w.block = queue.front();
+    queue.pop_front();
+    w.anchor_solved = w.block->cold;
+    // A dead worker is noticed on read.
+    send_all(w.fd, std::to_string(w.block->first) + " " + std::to_string(w.block->last) + " " +
+                       (w.block->cold ? "1" : "0") + "\n");
   };
   auto spawn = [&]() {
     int sv[2];
@@ -625,7 +582,6 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
         if (errno == EINTR) continue;
         throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
       }
-      std::size_t respawn = 0;
       for (std::size_t i = fds.size(); i-- > 0;) {
         if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
         Worker& w = workers[i];
@@ -638,10 +594,15 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
           while ((eol = w.pending.find('\n')) != std::string::npos) {
             const std::string line = w.pending.substr(0, eol);
             w.pending.erase(0, eol + 1);
+            w.anchor_solved = true;
+            if (line == "A") continue;
             const auto space = line.find(' ');
             const std::size_t k = std::stoul(line.substr(0, space));
             done[k] = json::parse(line.substr(space + 1));
-            assign(w);
+            if (w.block) {
+              w.block->first = k + 1;
+              if (w.block->first == w.block->last) assign(w);
+            }
           }
           continue;
         }
@@ -649,14 +610,18 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
         int status = 0;
         ::waitpid(w.pid, &status, 0);
         ::close(w.fd);
-        if (w.assigned && !done[*w.assigned]) {
-          done[*w.assigned] = plan.failed_record(indices[*w.assigned],
-                                                 "the worker process running this point died: " + death_text(status));
-          ++respawn;
+        if (w.block && w.block->first < w.block->last) {
+          const std::size_t k = w.block->first;
+          const std::size_t anchor = plan.anchor(indices[k]);
+          const std::string running = w.anchor_solved || anchor == indices[k]
+                                          ? "this point"
+                                          : "this point's warm-start anchor (point " + std::to_string(anchor) + ")";
+          done[k] = plan.failed_record(indices[k], "the worker process running " + running + " died: " + death_text(status));
+          if (k + 1 < w.block->last) queue.push_front({k + 1, w.block->last, w.block->cold || !w.anchor_solved});
         }
         workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
       }
-      for (; respawn > 0 && next < n; --respawn) spawn();
+      while (!queue.empty() && workers.size() < jobs) spawn();
       while (emitted < n && done[emitted]) {
         const json record = std::move(*done[emitted]);
         done[emitted].reset();
@@ -681,7 +646,7 @@ std::vector<std::string> csv_columns(const json& header) {
   for (const json& axis : header.at("axes")) columns.push_back(axis.at("key").get<std::string>());
   for (const char* c : {"status", "t", "gamma"}) columns.emplace_back(c);
   for (int i = 0; i < 6; ++i) columns.push_back("eps." + std::to_string(i));
-  for (const char* c : {"M1", "M2", "L1_norm", "L2_norm", "seconds", "error"}) columns.emplace_back(c);
+  for (const char* c : {"M1", "M2", "L1_norm", "L2_norm", "warm", "newton", "seconds", "error"}) columns.emplace_back(c);
   if (header.at("replay").get<bool>()) {
     for (const std::string& c : replay_columns()) columns.push_back(c);
   }

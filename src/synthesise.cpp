@@ -5,13 +5,26 @@
 
 namespace helisynth {
 
-Synthesis synthesise(const Problem& problem, const SynthesisOptions& options) {
+namespace {
+
+Synthesis synthesise_from(const Problem& problem, const SynthesisOptions& options, const WarmStart* start) {
   const Objective objective = options.objective.value_or(problem.lmi.objective);
   Lmi lmi = build_lmi(problem.lmi);
-  SolveResult result = solve_lmi(lmi, objective, options.solver);
+  SolveResult result =
+      start ? solve_lmi(lmi, objective, options.solver, *start) : solve_lmi(lmi, objective, options.solver);
   Certificate certificate =
       make_certificate(problem, lmi, objective, result, options.replay, options.replay_settings);
   return {std::move(lmi), std::move(result), std::move(certificate)};
+}
+
+}  // namespace
+
+Synthesis synthesise(const Problem& problem, const SynthesisOptions& options) {
+  return synthesise_from(problem, options, nullptr);
+}
+
+Synthesis synthesise(const Problem& problem, const SynthesisOptions& options, const WarmStart& start) {
+  return synthesise_from(problem, options, &start);
 }
 
 SimulationSummary replay(const Problem& problem, const Certificate& certificate,

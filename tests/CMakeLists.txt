@@ -20,3 +20,8 @@ endforeach()
 add_test(NAME slurm_array_sweep
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_array_sweep.sh $<TARGET_FILE:helisynth>)
 set_tests_properties(slurm_array_sweep PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The README's GNU parallel one-liners (local jobs, and the -S host-list form on ":", this host).
+add_test(NAME parallel_sweep
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/parallel_sweep.sh $<TARGET_FILE:helisynth>)
+set_tests_properties(parallel_sweep PROPERTIES TIMEOUT 600)

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
+#include "helisynth/problem_edit.hpp"
 #include "helisynth/sweep.hpp"
 #include "helisynth/synthesise.hpp"
 
@@ -105,7 +107,9 @@ TEST(SweepGrid, ZipPairsAndNeedsEqualLengths) {
 }
 
 // ------------------------------------------------------------------------------------------
-// Keys
+// Keys (problem_edit.hpp's resolver, as the sweep uses it: KeyValue::Scalar)
+
+void apply_key(json& doc, const std::string& key, const json& value) { set_key(doc, key, value, KeyValue::Scalar); }
 
 TEST(SweepKeys, SetsScalarsArrayElementsAndWholeArrays) {
   json doc = read_json_file(source("problems/certified.json"));
@@ -141,12 +145,40 @@ TEST(SweepKeys, KeysThatNameNothingAreErrorsNamingTheKey) {
                           "airframe.mass.x", "lmi", "scenario.reference", "lmi.epsilon", "lmi.epsilon.1.min",
                           "scenario.reference.4.phase", "gains.L1"}) {
     try {
-      check_key(doc, bad);
+      resolve_key(doc, bad, KeyValue::Scalar);
       ADD_FAILURE() << bad << " was accepted";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(SweepKeys, ErrorsCarryTheDeepestPointerThatExists) {
+  const json doc = read_json_file(source("problems/certified.json"));
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"lmi.nope", "/lmi"},
+      {"lmi.lipschitz.rates.3", "/lmi/lipschitz/rates"},
+      {"lmi.epsilon.1.min", "/lmi/epsilon/1"},
+      {"lmi.epsilon", "/lmi/epsilon"},
+      {"gains.L1", ""}};
+  for (const auto& [key, pointer] : cases) {
+    try {
+      resolve_key(doc, key, KeyValue::Scalar);
+      ADD_FAILURE() << key;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.path(), pointer) << key;
+    }
+  }
+  // The numeric form (frontier, tune) takes numbers only and does not create a default field,
+  // but says how to get it.
+  EXPECT_THROW(resolve_key(doc, "controller.law", KeyValue::Number), InputError);
+  try {
+    numeric_key(doc, "lmi.radius");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("written in the problem first"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(resolve_key(doc, "lmi.radius", KeyValue::Scalar).to_string(), "/lmi/radius");
 }
 
 // ------------------------------------------------------------------------------------------
@@ -177,6 +209,13 @@ TEST(SweepRecords, InvalidPointsAreRecordsAndTheSweepGoesOn) {
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(records[i]["index"].get<std::size_t>(), i);
 }
 
+// Both solves stop at a duality gap m mu <= gap_tol max(1, |t|) and both t are upper bounds on
+// t* within their gap (t - gap <= t* <= t), so a warm and a cold t differ by at most the larger
+// gap.
+double gap_bound(double t_a, double t_b) {
+  return SolverSettings{}.gap_tol * std::max({1.0, std::abs(t_a), std::abs(t_b)});
+}
+
 TEST(SweepRecords, APointIsTheDirectSynthesisOfTheSubstitutedProblem) {
   const json base = read_json_file(source("problems/certified.json"));
   const SweepPlan plan(base, Grid({parse_vary("lmi.lipschitz.rates=0.2,0.4")}, false), {});
@@ -190,14 +229,23 @@ TEST(SweepRecords, APointIsTheDirectSynthesisOfTheSubstitutedProblem) {
     const Synthesis direct = synthesise(problem_from_json(doc), options);
     const json& r = records[i];
     EXPECT_EQ(r["status"], "feasible") << r;
-    EXPECT_EQ(r["t"].get<double>(), direct.certificate.t);
-    EXPECT_EQ(r["gamma"].get<double>(), direct.certificate.decision.gamma);
     EXPECT_EQ(r["M2"].get<double>(), direct.certificate.lmi_data.M2);
     EXPECT_EQ(r["M1"].get<double>(), 0.0);
-    // The gains' 2-norms from their own SVD route: the largest singular value.
-    Eigen::JacobiSVD<Eigen::MatrixXd> l1(direct.certificate.gains.L1);
-    EXPECT_NEAR(r["L1_norm"].get<double>(), l1.singularValues().maxCoeff(), 1e-14);
     EXPECT_EQ(r["eps"][0].get<double>(), 1.0);  // fixed in the file
+    if (i == 0) {
+      // The block's anchor: solved cold, exactly the direct synthesis.
+      EXPECT_EQ(r["warm"], false);
+      EXPECT_EQ(r["newton"].get<int>(), direct.result.info.newton_iterations);
+      EXPECT_EQ(r["t"].get<double>(), direct.certificate.t);
+      EXPECT_EQ(r["gamma"].get<double>(), direct.certificate.decision.gamma);
+      // The gains' 2-norms from their own SVD route: the largest singular value.
+      Eigen::JacobiSVD<Eigen::MatrixXd> l1(direct.certificate.gains.L1);
+      EXPECT_NEAR(r["L1_norm"].get<double>(), l1.singularValues().maxCoeff(), 1e-14);
+    } else {
+      // Started from point 0's solution (or cold, when that path failed: `warm` says which):
+      // the same t* within the duality gap.
+      EXPECT_NEAR(r["t"].get<double>(), direct.certificate.t, gap_bound(r["t"].get<double>(), direct.certificate.t));
+    }
   }
   // M2 grows with the rate box (MODEL.md 4a), and so does t* (a harder LMI).
   EXPECT_LT(records[0]["M2"].get<double>(), records[1]["M2"].get<double>());
@@ -248,6 +296,101 @@ TEST(SweepRecords, TwoWorkersGiveTheSameRecordsAsOne) {
   EXPECT_EQ(invalid, 7u);  // k1 = -1
   EXPECT_GT(feasible, 0u);
   EXPECT_FALSE(a[0]["replay"].is_null());
+}
+
+TEST(SweepWarm, AnchorsAreTheFirstPointOfEachBlockWithinARowOfTheLastAxis) {
+  const json base = read_json_file(source("problems/aerospace2023.json"));
+  SweepOptions options;
+  options.warm_block = 4;
+  // Rows of 6 along lmi.M2 cut into blocks of 4: [0-3] [4-5] | [6-9] [10-11].
+  const SweepPlan grid(base, Grid({parse_vary("lmi.M1=0.1,0.2"), parse_vary("lmi.M2=0:0.5:6")}, false), options);
+  const std::vector<std::size_t> expected{0, 0, 0, 0, 4, 4, 6, 6, 6, 6, 10, 10};
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(grid.anchor(i), expected[i]) << i;
+  // Zip: one row.
+  options.warm_block = 2;
+  const SweepPlan zip(base, Grid({parse_vary("lmi.M1=0:0.4:5"), parse_vary("lmi.M2=0:0.4:5")}, true), options);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(zip.anchor(i), i - i % 2) << i;
+  options.warm_block = 1;
+  const SweepPlan cold(base, Grid({parse_vary("lmi.M2=0:0.5:6")}, false), options);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(cold.anchor(i), i);
+  options.warm_block = 0;
+  EXPECT_THROW(SweepPlan(base, Grid({parse_vary("lmi.M2=0:0.5:6")}, false), options), InputError);
+}
+
+TEST(SweepWarm, WarmAndColdSweepsAgreeOnEveryStatusAndOnTWithinTheGap) {
+  struct Case {
+    const char* problem;
+    const char* vary;
+  };
+  // The paper's data (infeasible at every M2: dual certificates) and the certified rate box
+  // (feasible up to a uniform box of about 0.458 rad/s, then infeasible).
+  for (const Case& c : {Case{"problems/aerospace2023.json", "lmi.M2=0.01:0.5:12"},
+                        Case{"problems/certified.json", "lmi.lipschitz.rates=0.3:0.6:12"}}) {
+    const json base = read_json_file(source(c.problem));
+    const Grid grid({parse_vary(c.vary)}, false);
+    SweepOptions cold_options;
+    cold_options.warm_block = 1;
+    SweepOptions warm_options;
+    warm_options.warm_block = 4;  // the certified block [4-7] crosses the frontier (0.409 .. 0.491)
+    const std::vector<json> cold = run_all(SweepPlan(base, grid, cold_options));
+    const std::vector<json> warm = run_all(SweepPlan(base, grid, warm_options));
+    ASSERT_EQ(cold.size(), 12u);
+    ASSERT_EQ(warm.size(), 12u);
+    std::size_t warm_points = 0;
+    std::set<std::string> statuses;
+    for (std::size_t i = 0; i < 12; ++i) {
+      const json& a = cold[i];
+      const json& b = warm[i];
+      EXPECT_EQ(a["warm"], false) << c.vary << " " << i;
+      statuses.insert(a["status"].get<std::string>());
+      EXPECT_EQ(b["status"], a["status"]) << c.vary << " " << i;
+      EXPECT_EQ(b["M2"], a["M2"]);
+      if (i % 4 == 0) {
+        // An anchor is solved cold: the same record bit for bit.
+        EXPECT_EQ(b["warm"], false);
+        EXPECT_EQ(without_seconds(b).dump(), without_seconds(a).dump()) << c.vary << " " << i;
+        continue;
+      }
+      const double ta = a["t"].get<double>(), tb = b["t"].get<double>();
+      EXPECT_NEAR(tb, ta, gap_bound(ta, tb)) << c.vary << " " << i;
+      warm_points += b["warm"] == true;
+    }
+    // Otherwise the comparison above would be between two cold sweeps.
+    EXPECT_GT(warm_points, 0u) << c.vary;
+    if (std::string(c.problem) == "problems/certified.json") {
+      EXPECT_EQ(statuses, (std::set<std::string>{"feasible", "infeasible"}));
+    }
+  }
+}
+
+TEST(SweepWarm, AShardWithoutItsAnchorsGivesTheSingleSweepsRecords) {
+  const json base = read_json_file(source("problems/aerospace2023.json"));
+  const Grid grid({parse_vary("lmi.M2=0.01:0.5:12")}, false);
+  SweepOptions options;
+  options.warm_block = 4;
+  const std::vector<json> all = run_all(SweepPlan(base, grid, options));
+  ASSERT_EQ(all.size(), 12u);
+  for (const unsigned jobs : {1u, 2u}) {
+    options.jobs = jobs;
+    options.shard_index = 1;
+    options.shard_count = 3;  // points 1, 4, 7, 10: anchors 0 and 8 are not in the shard
+    const SweepPlan shard(base, grid, options);
+    const std::vector<json> mine = run_all(shard);
+    ASSERT_EQ(mine.size(), 4u);
+    for (const json& r : mine) {
+      const std::size_t i = r["index"].get<std::size_t>();
+      EXPECT_EQ(without_seconds(r).dump(), without_seconds(all[i]).dump()) << i;
+    }
+    // A resumed sweep that lacks the anchor (point 4 done, 5 and 6 to do) solves it again.
+    options.shard_count = 1;
+    options.shard_index = 0;
+    const SweepPlan plan(base, grid, options);
+    std::vector<json> rest;
+    run_sweep(plan, {5, 6}, [&](const json& r) { rest.push_back(r); });
+    ASSERT_EQ(rest.size(), 2u);
+    EXPECT_EQ(without_seconds(rest[0]).dump(), without_seconds(all[5]).dump());
+    EXPECT_EQ(without_seconds(rest[1]).dump(), without_seconds(all[6]).dump());
+  }
 }
 
 // The children of this process (the sweep's workers), from /proc/<pid>/stat's ppid field.

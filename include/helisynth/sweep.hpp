@@ -4,15 +4,26 @@
 //
 // A record (one JSON Lines line; the CSV has the same columns, flattened with dots):
 //   {"index", "values" {KEY: value}, "status", "t", "gamma", "eps" [6], "M1", "M2",
-//    "L1_norm", "L2_norm", "seconds", "error", "replay" (with replay only)}
+//    "L1_norm", "L2_norm", "warm", "newton", "seconds", "error", "replay" (with replay only)}
 // status is the solve's (feasible / infeasible / inaccurate), or "invalid" (the substituted
 // problem does not load: `error` names the JSON pointer) or "error" (anything else). `error` is
-// null for a point that solved and, with replay, whose replay held every constraint.
+// null for a point that solved and, with replay, whose replay held every constraint. `warm` is
+// whether phase 1 followed the path from the anchor's solution (below), `newton` the solve's
+// Newton iterations.
+//
+// Warm starts follow a schedule that depends on the grid only, so that a record is the same
+// whatever -j and --shard are: each run of consecutive indices along the last axis (a row; the
+// whole grid with zip) is cut into blocks of warm_block points; the first point of a block, its
+// anchor, is solved cold, and every other point of the block starts from the anchor's solution.
+// A worker runs whole blocks; a shard or a resumed sweep that lacks an anchor solves it without
+// emitting it. A warm start never changes a status (solve_lmi falls back to the cold start when
+// the warm path fails); t* differs from the cold solve's within the duality gap.
 #include <cstddef>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
 #include "helisynth/synthesise.hpp"
@@ -52,15 +63,6 @@ class Grid {
   std::size_t size_ = 0;
 };
 
-/// Checks that KEY names a value of `doc` (a number or string, or an array of them, which a
-/// value then fills element by element), or a scalar field the problem schema allows but `doc`
-/// leaves at its default (e.g. lmi.radius, scenario.reference.1.phase). InputError("", ...)
-/// naming the key otherwise.
-void check_key(const nlohmann::json& doc, const std::string& key);
-
-/// Sets KEY (check_key's rules) to `value` in `doc`.
-void apply_key(nlohmann::json& doc, const std::string& key, const nlohmann::json& value);
-
 struct SweepOptions {
   SynthesisOptions synthesis;  // synthesis.replay: replay feasible points (record "replay")
   // Points solved concurrently, each single-threaded, in forked worker processes: the sparse
@@ -71,14 +73,25 @@ struct SweepOptions {
   std::size_t shard_index = 0;  // run the points index % shard_count == shard_index
   std::size_t shard_count = 1;
   std::string certs_dir;       // non-empty: write each solved point's certificate there
+  // Points per warm-start block (1: every point cold), and the barrier weight at which a warm
+  // point resumes the path (bench/bench_sweep.cpp measures both).
+  std::size_t warm_block = 8;
+  double warm_mu = 1e-5;
+};
+
+/// A point's record and its solution x (empty when the point did not reach a solve).
+struct PointRun {
+  nlohmann::json record;
+  Eigen::VectorXd x;
 };
 
 /// What a sweep is: the base problem, the grid and the options that change the records. Its
 /// digest identifies the sweep, so that --resume and merge refuse a file of another one.
 class SweepPlan {
  public:
-  /// Checks every key against `base` (InputError naming it) and the options (jobs >= 1,
-  /// shard_index < shard_count).
+  /// Resolves every key in `base` (problem_edit.hpp's resolve_key with KeyValue::Scalar:
+  /// InputError naming it) and checks the options (jobs >= 1, shard_index < shard_count,
+  /// warm_block >= 1).
   SweepPlan(nlohmann::json base, Grid grid, SweepOptions options);
 
   const nlohmann::json& base() const { return base_; }
@@ -95,8 +108,15 @@ class SweepPlan {
   /// Path of point `index`'s certificate under certs_dir (zero-padded index).
   std::string certificate_path(std::size_t index) const;
 
-  /// Loads, synthesises (and replays) point `index`; never throws: every failure is a record.
-  nlohmann::json run_point(std::size_t index) const;
+  /// The anchor of point `index`'s warm-start block (`index` itself for an anchor).
+  std::size_t anchor(std::size_t index) const;
+
+  /// Loads, synthesises (and replays) point `index`, started cold or, when `warm_from` is not
+  /// empty, from that solution (its anchor's); never throws: every failure is a record.
+  PointRun run_point(std::size_t index, const Eigen::VectorXd& warm_from = {}) const;
+  /// The solution x of point `index` solved cold, without replay or certificate (what a block
+  /// whose anchor is not emitted starts from); empty when the point is invalid or fails.
+  Eigen::VectorXd anchor_solution(std::size_t index) const;
   /// The record of a point that could not be run (status "error").
   nlohmann::json failed_record(std::size_t index, const std::string& error) const;
 
@@ -104,13 +124,15 @@ class SweepPlan {
   nlohmann::json base_;
   Grid grid_;
   SweepOptions options_;
+  std::vector<nlohmann::json::json_pointer> pointers_;  // of each axis's key in base_
 };
 
-/// Runs `indices` with options().jobs worker processes (in this process when 1) and calls
-/// `emit` with each record in the order of `indices`, as soon as it and every earlier one are
-/// done. A worker that dies leaves an error record for its point; the others go on. If `emit`
-/// throws, the workers are stopped and the exception propagates. Forks: call it from a
-/// single-threaded process.
+/// Runs `indices` (ascending) with options().jobs worker processes (in this process when 1),
+/// a warm-start block at a time, and calls `emit` with each record in the order of `indices`,
+/// as soon as it and every earlier one are done. A worker that dies leaves an error record for
+/// the point it was running and the rest of its block goes to a new worker (cold, if the
+/// worker died before its anchor was solved); the others go on. If `emit` throws, the workers
+/// are stopped and the exception propagates. Forks: call it from a single-threaded process.
 void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                const std::function<void(const nlohmann::json&)>& emit);
 
@@ -118,7 +140,7 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
 bool is_failure(const nlohmann::json& record);
 
 /// The CSV columns of a sweep with these header facts: index, the keys, status, t, gamma,
-/// eps.0..eps.5, M1, M2, L1_norm, L2_norm, seconds, error, and with replay replay.* (the
+/// eps.0..eps.5, M1, M2, L1_norm, L2_norm, warm, newton, seconds, error, and with replay replay.* (the
 /// flattened replay summary).
 std::vector<std::string> csv_columns(const nlohmann::json& header);
 /// One CSV line (with its newline) of `record` in `columns`; null and absent are empty fields.

@@ -28,6 +28,9 @@ struct Synthesis {
 /// Never throws for solver or replay outcomes (they are in the result); InputError only for a
 /// problem the closed loop cannot be built from.
 Synthesis synthesise(const Problem& problem, const SynthesisOptions& options = {});
+/// The same with phase 1 started from `start` (solve_lmi's WarmStart: the verdict does not
+/// depend on it, t* only within the duality gap).
+Synthesis synthesise(const Problem& problem, const SynthesisOptions& options, const WarmStart& start);
 
 /// The closed loop of `problem` with the gains and eps1, eps2 of `certificate` (feasible
 /// certificates only: InputError otherwise), the problem's law and the given integrator.

@@ -38,6 +38,7 @@ struct SweepCliOptions {
   bool resume = false;
   bool check = false;
   std::string certs;
+  std::size_t warm_block = SweepOptions{}.warm_block;
   std::optional<Objective> objective;
   SolverSettings solver;
 };
@@ -217,6 +218,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   options.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   if (!o.shard.empty()) std::tie(options.shard_index, options.shard_count) = parse_shard(o.shard);
   options.certs_dir = o.certs;
+  options.warm_block = o.warm_block;
   const SweepPlan plan(base, Grid(std::move(axes), o.zip), options);
 
   // Every point is loaded once before any solve: a key or value that no point accepts is a
@@ -313,6 +315,11 @@ void setup_sweep(CLI::App& app, Runner& run) {
   sub->add_option("-o,--output", o->output, "Output file (.csv: CSV; else JSON Lines); default stdout");
   sub->add_flag("--resume", o->resume, "Skip the points already in OUT (which must be this sweep's output)");
   sub->add_flag("--check", o->check, "Check the keys and load every point, print the point count, solve nothing");
+  sub->add_option("--warm-block", o->warm_block,
+                  "K: each row of the last axis in blocks of K points; a block's first point is solved cold\n"
+                  "and the others start from its solution (1: every point cold). Part of the sweep's identity")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_option("--certs", o->certs, "Folder for each solved point's certificate (point-<index>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
       "--objective", [o](const Objective& objective) { o->objective = objective; },

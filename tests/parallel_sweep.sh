@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# ctest: the README's GNU parallel one-liners, run as written (helisynth on PATH), against the
+# single-process sweep. Form 1 runs the shards as local jobs (`parallel -j 2 ... ::: 0 1 2 3`);
+# form 2 is the host-list form with `-S 2/:` (":" is GNU parallel's name for the local host,
+# reached without ssh) and --workdir. Each merge must equal `helisynth sweep` record by record
+# (all but the timings). A missing `parallel` is a failure, not a skip (scripts/setup.sh installs it).
+#
+#   bash tests/parallel_sweep.sh BUILD/helisynth
+set -euo pipefail
+[ $# -eq 1 ] || { echo "usage: $0 HELISYNTH" >&2; exit 2; }
+bin=$(readlink -f "$1")
+src=$(cd "$(dirname "$0")/.." && pwd)
+fail() { echo "parallel_sweep: FAIL: $*" >&2; exit 1; }
+command -v parallel >/dev/null || fail "GNU parallel is not installed (scripts/setup.sh installs it)"
+parallel --version 2>/dev/null | head -1 | grep -q "GNU parallel" ||
+  fail "'parallel' is not GNU parallel (moreutils' parallel takes other arguments)"
+
+work=$(mktemp -d /tmp/helisynth-parallel-test.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+mkdir -p "$work/bin" "$work/out" "$work/study"
+ln -s "$bin" "$work/bin/helisynth"
+export PATH=$work/bin:$PATH
+cp "$src/problems/aerospace2023.json" "$work/P.json"
+cp "$work/P.json" "$work/study/P.json"
+cd "$work"
+
+# The README's grid, smaller: 2 x 6 points with warm-start blocks of the default size.
+vary=(--vary lmi.M1=0.05,0.2 --vary lmi.M2=0:0.3:6)
+helisynth sweep P.json "${vary[@]}" -j 1 -o single.jsonl || fail "the single-process sweep failed"
+
+# Form 1 (README): a workstation.
+timeout 300 parallel --will-cite -j 2 helisynth sweep P.json "${vary[@]}" --shard {}/4 -j 1 -o out/shard-{}.jsonl ::: 0 1 2 3 ||
+  fail "parallel -j 2 exited with $?"
+helisynth merge out/shard-*.jsonl -o local.jsonl || fail "merge of the parallel -j 2 shards failed"
+
+# Form 2 (README): a host list; ":" is this host, without ssh.
+timeout 300 parallel --will-cite -S 2/: --workdir "$work/study" \
+  helisynth sweep P.json "${vary[@]}" --shard {}/4 -j 1 -o shard-{}.jsonl ::: $(seq 0 3) ||
+  fail "parallel -S 2/: exited with $?"
+helisynth merge study/shard-*.jsonl -o hosts.jsonl || fail "merge of the parallel -S shards failed"
+
+python3 - single.jsonl local.jsonl hosts.jsonl <<'PY' || fail "a merged parallel sweep differs from the single-process sweep"
+import json, sys
+def records(path):
+    with open(path) as f:
+        lines = [json.loads(l) for l in f]
+    for r in lines[1:]:
+        r.pop("seconds", None)
+    lines[0].pop("shard", None)
+    return lines
+a = records(sys.argv[1])
+if len(a) != 13:
+    sys.exit(f"single sweep: {len(a) - 1} records, expected 12")
+for other in sys.argv[2:]:
+    b = records(other)
+    if len(b) != len(a):
+        sys.exit(f"{other}: {len(b) - 1} records, expected {len(a) - 1}")
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            sys.exit(f"{other}: line {i + 1} differs:\n  single   {x}\n  parallel {y}")
+print(f"parallel_sweep: {len(a) - 1} records equal in {len(sys.argv) - 2} merged sweeps")
+PY
+echo "parallel_sweep: PASS"
