@@ -73,13 +73,13 @@ void BM_SweepPaperM2(benchmark::State& state) {
   run(state, "aerospace2023.json", "lmi.M2=0.01:0.5:" + std::to_string(kPoints), static_cast<unsigned>(state.range(0)),
       state.range(1) != 0, static_cast<std::size_t>(state.range(2)));
 }
-BENCHMARK(BM_SweepPaperM2)->ArgsProduct({{1, 2}, {0, 1}, {1, 8}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SweepPaperM2)->ArgsProduct({{1, 2}, {0, 1}, {1, 16}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SweepCertifiedRates(benchmark::State& state) {
   run(state, "certified.json", "lmi.lipschitz.rates=0.3:0.45:" + std::to_string(kPoints),
       static_cast<unsigned>(state.range(0)), state.range(1) != 0, static_cast<std::size_t>(state.range(2)));
 }
-BENCHMARK(BM_SweepCertifiedRates)->ArgsProduct({{1, 2}, {0, 1}, {1, 8}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SweepCertifiedRates)->ArgsProduct({{1, 2}, {0, 1}, {1, 16}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The schedule: -j 1, synth only, block size range(0) (1: cold) and resume weight
 // 10^-range(1), on `points` points.

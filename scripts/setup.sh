@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libbenchmark-dev libxml2-utils
   python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
   coinor-csdp sdpa
-  slurm-wlm munge
+  slurm-wlm munge parallel
 )
 # scripts/fuzz.sh only: Debian's libFuzzer.
 if [ "${1:-}" = "--fuzz" ]; then

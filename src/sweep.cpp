@@ -509,6 +509,17 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                const std::function<void(const json&)>& emit) {
   const std::size_t n = indices.size();
   std::deque<Block> queue = make_blocks(plan, indices);
+  // Fewer blocks than workers: halve the largest until every worker has one (or the blocks are
+  // single points). The second half's worker solves the anchor again; the records do not change.
+  while (!queue.empty() && queue.size() < plan.options().jobs) {
+    const auto largest = std::max_element(queue.begin(), queue.end(), [](const Block& a, const Block& b) {
+      return a.last - a.first < b.last - b.first;
+    });
+    if (largest->last - largest->first < 2) break;
+    const Block second{largest->first + (largest->last - largest->first) / 2, largest->last, false};
+    largest->last = second.first;
+    queue.insert(largest + 1, second);
+  }
   const std::size_t jobs = std::min<std::size_t>(plan.options().jobs, queue.size());
   if (jobs <= 1) {
     for (const Block& block : queue) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # ctest: the README's GNU parallel one-liners, run as written (helisynth on PATH), against the
-# single-process sweep. Form 1 runs the shards as local jobs (`parallel -j 2 ... ::: 0 1 2 3`);
+# single-process sweep. Form 1 runs the shards as local jobs (`parallel -j 2 ... ::: $(seq 0 3)`);
 # form 2 is the host-list form with `-S 2/:` (":" is GNU parallel's name for the local host,
 # reached without ssh) and --workdir. Each merge must equal `helisynth sweep` record by record
 # (all but the timings). A missing `parallel` is a failure, not a skip (scripts/setup.sh installs it).
@@ -28,13 +28,14 @@ cd "$work"
 vary=(--vary lmi.M1=0.05,0.2 --vary lmi.M2=0:0.3:6)
 helisynth sweep P.json "${vary[@]}" -j 1 -o single.jsonl || fail "the single-process sweep failed"
 
-# Form 1 (README): a workstation.
-timeout 300 parallel --will-cite -j 2 helisynth sweep P.json "${vary[@]}" --shard {}/4 -j 1 -o out/shard-{}.jsonl ::: 0 1 2 3 ||
+# Form 1 (README): a workstation. (No --will-cite: run as the README shows it; GNU parallel
+# prints its citation notice only when stderr is a terminal.)
+timeout 300 parallel -j 2 helisynth sweep P.json "${vary[@]}" --shard {}/4 -j 1 -o out/shard-{}.jsonl ::: $(seq 0 3) ||
   fail "parallel -j 2 exited with $?"
 helisynth merge out/shard-*.jsonl -o local.jsonl || fail "merge of the parallel -j 2 shards failed"
 
 # Form 2 (README): a host list; ":" is this host, without ssh.
-timeout 300 parallel --will-cite -S 2/: --workdir "$work/study" \
+timeout 300 parallel -S 2/: --workdir "$work/study" \
   helisynth sweep P.json "${vary[@]}" --shard {}/4 -j 1 -o shard-{}.jsonl ::: $(seq 0 3) ||
   fail "parallel -S 2/: exited with $?"
 helisynth merge study/shard-*.jsonl -o hosts.jsonl || fail "merge of the parallel -S shards failed"

@@ -440,7 +440,8 @@ TEST(SweepRecords, AWorkerThatDiesCostsOnlyItsPoint) {
       EXPECT_EQ(records[i]["status"], "infeasible") << records[i];
     }
   }
-  // The parent had already sent the killed worker its next point: exactly that one is lost.
+  // The killed worker was running a point of its block: exactly that one is lost (the rest of
+  // its block went to its replacement).
   EXPECT_EQ(died, 1u);
 }
 

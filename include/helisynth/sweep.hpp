@@ -75,8 +75,8 @@ struct SweepOptions {
   std::string certs_dir;       // non-empty: write each solved point's certificate there
   // Points per warm-start block (1: every point cold), and the barrier weight at which a warm
   // point resumes the path (bench/bench_sweep.cpp measures both).
-  std::size_t warm_block = 8;
-  double warm_mu = 1e-5;
+  std::size_t warm_block = 16;
+  double warm_mu = 1e-3;
 };
 
 /// A point's record and its solution x (empty when the point did not reach a solve).
@@ -128,7 +128,7 @@ class SweepPlan {
 };
 
 /// Runs `indices` (ascending) with options().jobs worker processes (in this process when 1),
-/// a warm-start block at a time, and calls `emit` with each record in the order of `indices`,
+/// a warm-start block at a time (blocks are halved while there are fewer than workers), and calls `emit` with each record in the order of `indices`,
 /// as soon as it and every earlier one are done. A worker that dies leaves an error record for
 /// the point it was running and the rest of its block goes to a new worker (cold, if the
 /// worker died before its anchor was solved); the others go on. If `emit` throws, the workers

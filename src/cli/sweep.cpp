@@ -221,14 +221,16 @@ int run_sweep_command(const SweepCliOptions& o) {
   options.warm_block = o.warm_block;
   const SweepPlan plan(base, Grid(std::move(axes), o.zip), options);
 
-  // Every point is loaded once before any solve: a key or value that no point accepts is a
-  // usage error; some invalid points are reported and become records.
+  // Points are loaded, before any solve, until one is valid: a key or value that no point
+  // accepts is a usage error. The rest are loaded once, by the workers (--check loads them all
+  // here), and invalid ones become records, counted on stderr at the end.
   const std::vector<std::size_t> mine = plan.indices();
   std::size_t invalid = 0;
   std::string first_invalid;
   for (const std::size_t i : mine) {
     try {
       problem_from_json(plan.point_document(i));
+      if (!o.check) break;
     } catch (const InputError& e) {
       if (invalid++ == 0) first_invalid = "point " + std::to_string(i) + ": " + e.what();
     }
@@ -236,12 +238,9 @@ int run_sweep_command(const SweepCliOptions& o) {
   if (!mine.empty() && invalid == mine.size()) {
     throw InputError("", "every point of the sweep is invalid; " + first_invalid);
   }
-  if (invalid > 0) {
-    std::cerr << "helisynth sweep: " << invalid << " of " << mine.size() << " points are invalid (recorded with "
-              << "their error); first: " << first_invalid << "\n";
-  }
 
   if (o.check) {
+    if (invalid > 0) std::cerr << "helisynth sweep: first invalid " << first_invalid << "\n";
     std::cout << "helisynth sweep: " << plan.grid().size() << " points, " << mine.size() << " in this shard, "
               << invalid << " invalid\n";
     return kExitOk;
@@ -282,11 +281,23 @@ int run_sweep_command(const SweepCliOptions& o) {
   for (const std::size_t i : mine) {
     if (!done.count(i)) todo.push_back(i);
   }
-  Progress progress(::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
-  run_sweep(plan, todo, [&](const json& record) {
-    out->write(csv ? csv_line(record, columns) : record.dump() + "\n");
-    progress.add(is_failure(record));
-  });
+  invalid = 0;
+  first_invalid.clear();
+  {
+    Progress progress(::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
+    run_sweep(plan, todo, [&](const json& record) {
+      out->write(csv ? csv_line(record, columns) : record.dump() + "\n");
+      progress.add(is_failure(record));
+      if (record["status"] == "invalid" && invalid++ == 0) {
+        first_invalid = "point " + std::to_string(record["index"].get<std::size_t>()) + ": " +
+                        record["error"].get<std::string>();
+      }
+    });
+  }
+  if (invalid > 0) {
+    std::cerr << "helisynth sweep: " << invalid << " of " << todo.size() << " points run were invalid (recorded "
+              << "with their error); first: " << first_invalid << "\n";
+  }
   return kExitOk;
 }
 
