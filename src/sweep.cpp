@@ -261,6 +261,9 @@ SweepPlan::SweepPlan(json base, Grid grid, SweepOptions options)
     : base_(std::move(base)), grid_(std::move(grid)), options_(std::move(options)) {
   if (options_.jobs < 1) throw InputError("", "sweep: -j must be at least 1");
   if (options_.warm_block < 1) throw InputError("", "sweep: --warm-block must be at least 1");
+  if (!(options_.timeout >= 0.0) || !std::isfinite(options_.timeout)) {
+    throw InputError("", "sweep: --timeout must be a finite number of seconds >= 0");
+  }
   if (!(options_.warm_mu > 0.0) || !std::isfinite(options_.warm_mu)) {
     throw InputError("", "sweep: the warm-start barrier weight must be positive and finite");
   }
@@ -306,6 +309,7 @@ json SweepPlan::header() const {
                   {"newton_tol", s.solver.newton_tol}}},
       {"replay", s.replay},
       {"warm", {{"block", options_.warm_block}, {"mu", options_.warm_mu}}},
+      {"timeout", options_.timeout},
       {"replay_settings", {{"integrator", r.integrator}, {"rtol", r.rtol}, {"atol", r.atol}, {"step", r.step},
                            {"max_steps", r.max_steps}}}};
   return {{"helisynth_sweep", 1},
@@ -420,6 +424,12 @@ bool send_all(int fd, const std::string& text) {
   return true;
 }
 
+std::string format_seconds(double s) {
+  std::ostringstream out;
+  out << s;
+  return out.str();
+}
+
 std::string death_text(int status) {
   if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
   if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
@@ -501,6 +511,8 @@ struct Worker {
   std::string pending;         // read, not yet a whole line
   std::optional<Block> block;  // what it was sent, less the points it has answered
   bool anchor_solved = false;  // the block's start is known, or not needed (cold)
+  std::chrono::steady_clock::time_point deadline;  // of the solve it is running (--timeout)
+  bool timed_out = false;                          // killed for it
 };
 
 }  // namespace
@@ -521,7 +533,11 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
     queue.insert(largest + 1, second);
   }
   const std::size_t jobs = std::min<std::size_t>(plan.options().jobs, queue.size());
-  if (jobs <= 1) {
+  const double timeout = plan.options().timeout;
+  using clock = std::chrono::steady_clock;
+  const auto limit = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(timeout));
+  // A point that runs too long can only be stopped in a worker process: --timeout uses one even at -j 1.
+  if (jobs <= 1 && timeout <= 0.0) {
     for (const Block& block : queue) {
       run_block(plan, indices, block, [&](std::size_t, const json& record) { emit(record); }, [] {});
     }
@@ -544,6 +560,7 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
     w.block = queue.front();
     queue.pop_front();
     w.anchor_solved = w.block->cold;
+    w.deadline = clock::now() + limit;
     // A dead worker is noticed on read.
     send_all(w.fd, std::to_string(w.block->first) + " " + std::to_string(w.block->last) + " " +
                        (w.block->cold ? "1" : "0") + "\n");
@@ -589,7 +606,18 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
       std::vector<pollfd> fds;
       for (const Worker& w : workers) fds.push_back({w.fd, POLLIN, 0});
       if (fds.empty()) throw std::runtime_error("sweep: no worker process left");
-      if (::poll(fds.data(), fds.size(), -1) < 0) {
+      int wait_ms = -1;
+      if (timeout > 0.0) {
+        clock::time_point first = clock::time_point::max();
+        for (const Worker& w : workers) {
+          if (w.block && !w.timed_out) first = std::min(first, w.deadline);
+        }
+        if (first != clock::time_point::max()) {
+          const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(first - clock::now()).count();
+          wait_ms = static_cast<int>(std::clamp<long long>(left + 1, 0, 60000));
+        }
+      }
+      if (::poll(fds.data(), fds.size(), wait_ms) < 0) {
         if (errno == EINTR) continue;
         throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
       }
@@ -606,6 +634,7 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
             const std::string line = w.pending.substr(0, eol);
             w.pending.erase(0, eol + 1);
             w.anchor_solved = true;
+            w.deadline = clock::now() + limit;  // the next solve starts
             if (line == "A") continue;
             const auto space = line.find(' ');
             const std::size_t k = std::stoul(line.substr(0, space));
@@ -627,10 +656,25 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
           const std::string running = w.anchor_solved || anchor == indices[k]
                                           ? "this point"
                                           : "this point's warm-start anchor (point " + std::to_string(anchor) + ")";
-          done[k] = plan.failed_record(indices[k], "the worker process running " + running + " died: " + death_text(status));
+          done[k] = plan.failed_record(
+              indices[k], w.timed_out ? "timeout: the solve of " + running + " ran longer than --timeout " +
+                                            format_seconds(timeout) +
+                                            " s of wall time (a limit of this machine and its load: another run may finish it)"
+                                      : "the worker process running " + running + " died: " + death_text(status));
           if (k + 1 < w.block->last) queue.push_front({k + 1, w.block->last, w.block->cold || !w.anchor_solved});
         }
         workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+      if (timeout > 0.0) {
+        // Killed, not yet reaped: its socket ends on a later poll, and the point it was
+        // running becomes the timeout record there.
+        const clock::time_point now = clock::now();
+        for (Worker& w : workers) {
+          if (w.block && !w.timed_out && now >= w.deadline) {
+            ::kill(w.pid, SIGKILL);
+            w.timed_out = true;
+          }
+        }
       }
       while (!queue.empty() && workers.size() < jobs) spawn();
       while (emitted < n && done[emitted]) {

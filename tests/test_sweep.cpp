@@ -445,6 +445,28 @@ TEST(SweepRecords, AWorkerThatDiesCostsOnlyItsPoint) {
   EXPECT_EQ(died, 1u);
 }
 
+TEST(SweepRecords, APointPastTheTimeoutIsAnErrorRecordAndAGenerousOneChangesNothing) {
+  const json base = read_json_file(source("problems/certified.json"));
+  const Grid grid({parse_vary("lmi.lipschitz.rates=0.3:0.4:3")}, false);
+  SweepOptions options;  // jobs = 1: the timeout still runs the points in a worker process
+  const std::vector<json> plain = run_all(SweepPlan(base, grid, options));
+  // A certified point takes about 15-20 ms of Newton iterations: 1 us cannot be met.
+  options.timeout = 1e-6;
+  const std::vector<json> cut = run_all(SweepPlan(base, grid, options));
+  ASSERT_EQ(cut.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(cut[i]["index"].get<std::size_t>(), i);
+    EXPECT_EQ(cut[i]["status"], "error") << cut[i];
+    EXPECT_EQ(cut[i]["error"].get<std::string>().rfind("timeout: ", 0), 0u) << cut[i];
+  }
+  options.timeout = 600;
+  const std::vector<json> generous = run_all(SweepPlan(base, grid, options));
+  ASSERT_EQ(generous.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(without_seconds(generous[i]).dump(), without_seconds(plain[i]).dump()) << i;
+  }
+}
+
 TEST(SweepRecords, ShardsPartitionTheGrid) {
   const json base = read_json_file(source("problems/aerospace2023.json"));
   SweepOptions options;

@@ -77,6 +77,10 @@ struct SweepOptions {
   // point resumes the path (bench/bench_sweep.cpp measures both).
   std::size_t warm_block = 16;
   double warm_mu = 1e-3;
+  // > 0: a point (or an anchor it needs) whose solve runs longer than this many seconds of
+  // wall time has its worker killed and becomes an error record ("timeout: ..."); always in a
+  // worker process, even at jobs = 1. Such a record depends on the machine and its load.
+  double timeout = 0.0;
 };
 
 /// A point's record and its solution x (empty when the point did not reach a solve).

@@ -39,6 +39,7 @@ struct SweepCliOptions {
   bool check = false;
   std::string certs;
   std::size_t warm_block = SweepOptions{}.warm_block;
+  double timeout = 0.0;
   std::optional<Objective> objective;
   SolverSettings solver;
 };
@@ -219,6 +220,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   if (!o.shard.empty()) std::tie(options.shard_index, options.shard_count) = parse_shard(o.shard);
   options.certs_dir = o.certs;
   options.warm_block = o.warm_block;
+  options.timeout = o.timeout;
   const SweepPlan plan(base, Grid(std::move(axes), o.zip), options);
 
   // Points are loaded, before any solve, until one is valid: a key or value that no point
@@ -330,6 +332,10 @@ void setup_sweep(CLI::App& app, Runner& run) {
                   "K: each row of the last axis in blocks of K points; a block's first point is solved cold\n"
                   "and the others start from its solution (1: every point cold). Part of the sweep's identity")
       ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--timeout", o->timeout,
+                  "SECONDS: a point whose solve runs longer is killed and recorded as an error (wall time:\n"
+                  "such a record depends on the machine and its load); default: no limit")
       ->check(CLI::PositiveNumber);
   sub->add_option("--certs", o->certs, "Folder for each solved point's certificate (point-<index>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
