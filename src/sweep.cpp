@@ -363,8 +363,12 @@ PointRun SweepPlan::run_point(std::size_t index, const Eigen::VectorXd& warm_fro
     // same start as anchor_solution() gives it.
     SynthesisOptions options = options_.synthesis;
     options.replay = false;
-    Synthesis synthesis = warm_from.size() > 0 ? synthesise(problem, options, WarmStart{warm_from, options_.warm_mu})
-                                               : synthesise(problem, options);
+    // Only a feasp point is a start for feasp: with another objective, solve_lmi returns the
+    // phase-2 point (measured: max-decay never kept such a start and spent 19% more Newton
+    // iterations on the attempts), so those points are solved cold.
+    const bool warm = warm_from.size() > 0 && options.objective.value_or(problem.lmi.objective) == Objective::Feasibility;
+    Synthesis synthesis = warm ? synthesise(problem, options, WarmStart{warm_from, options_.warm_mu})
+                               : synthesise(problem, options);
     run.x = synthesis.result.x;
     Certificate& cert = synthesis.certificate;
     if (options_.synthesis.replay && cert.status == SolveStatus::Feasible && problem.scenario && problem.controller) {

@@ -16,7 +16,8 @@
 // whole grid with zip) is cut into blocks of warm_block points; the first point of a block, its
 // anchor, is solved cold, and every other point of the block starts from the anchor's solution.
 // A worker runs whole blocks; a shard or a resumed sweep that lacks an anchor solves it without
-// emitting it. A warm start never changes a status (solve_lmi falls back to the cold start when
+// emitting it. Only points whose objective is feasibility are warm-started (a max-decay or
+// analytic-centre solution is no start for phase 1). A warm start never changes a status (solve_lmi falls back to the cold start when
 // the warm path fails); t* differs from the cold solve's within the duality gap.
 #include <cstddef>
 #include <functional>
