@@ -24,6 +24,7 @@
 
 #include <Eigen/SVD>
 
+#include "format.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
@@ -428,12 +429,6 @@ bool send_all(int fd, const std::string& text) {
   return true;
 }
 
-std::string format_seconds(double s) {
-  std::ostringstream out;
-  out << s;
-  return out.str();
-}
-
 std::string death_text(int status) {
   if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
   if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
@@ -662,7 +657,7 @@ void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                                           : "this point's warm-start anchor (point " + std::to_string(anchor) + ")";
           done[k] = plan.failed_record(
               indices[k], w.timed_out ? "timeout: the solve of " + running + " ran longer than --timeout " +
-                                            format_seconds(timeout) +
+                                            detail::num6(timeout) +
                                             " s of wall time (a limit of this machine and its load: another run may finish it)"
                                       : "the worker process running " + running + " died: " + death_text(status));
           if (k + 1 < w.block->last) queue.push_front({k + 1, w.block->last, w.block->cold || !w.anchor_solved});

@@ -40,25 +40,6 @@ timeout 300 parallel -S 2/: --workdir "$work/study" \
   fail "parallel -S 2/: exited with $?"
 helisynth merge study/shard-*.jsonl -o hosts.jsonl || fail "merge of the parallel -S shards failed"
 
-python3 - single.jsonl local.jsonl hosts.jsonl <<'PY' || fail "a merged parallel sweep differs from the single-process sweep"
-import json, sys
-def records(path):
-    with open(path) as f:
-        lines = [json.loads(l) for l in f]
-    for r in lines[1:]:
-        r.pop("seconds", None)
-    lines[0].pop("shard", None)
-    return lines
-a = records(sys.argv[1])
-if len(a) != 13:
-    sys.exit(f"single sweep: {len(a) - 1} records, expected 12")
-for other in sys.argv[2:]:
-    b = records(other)
-    if len(b) != len(a):
-        sys.exit(f"{other}: {len(b) - 1} records, expected {len(a) - 1}")
-    for i, (x, y) in enumerate(zip(a, b)):
-        if x != y:
-            sys.exit(f"{other}: line {i + 1} differs:\n  single   {x}\n  parallel {y}")
-print(f"parallel_sweep: {len(a) - 1} records equal in {len(sys.argv) - 2} merged sweeps")
-PY
+python3 "$src/tests/same_sweep.py" 12 single.jsonl local.jsonl hosts.jsonl ||
+  fail "a merged parallel sweep differs from the single-process sweep"
 echo "parallel_sweep: PASS"

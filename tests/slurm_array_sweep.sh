@@ -56,21 +56,6 @@ for i in 0 1 2 3; do
   [ -s "$work/slurm/shard-$i.jsonl" ] || fail "no output of array task $i"
 done
 
-python3 - "$work/single.jsonl" "$work/slurm/sweep.jsonl" <<'PY' || fail "the merged Slurm sweep differs from the single-process sweep"
-import json, sys
-def records(path):
-    with open(path) as f:
-        lines = [json.loads(l) for l in f]
-    for r in lines[1:]:
-        r.pop("seconds", None)
-    lines[0].pop("shard", None)
-    return lines
-a, b = records(sys.argv[1]), records(sys.argv[2])
-if len(a) != 21 or len(b) != len(a):
-    sys.exit(f"record counts: single {len(a) - 1}, slurm {len(b) - 1} (expected 20)")
-for i, (x, y) in enumerate(zip(a, b)):
-    if x != y:
-        sys.exit(f"line {i + 1} differs:\n  single {x}\n  slurm  {y}")
-print(f"slurm_array_sweep: {len(a) - 1} records equal")
-PY
+python3 "$src/tests/same_sweep.py" 20 "$work/single.jsonl" "$work/slurm/sweep.jsonl" ||
+  fail "the merged Slurm sweep differs from the single-process sweep"
 echo "slurm_array_sweep: PASS in $(($(date +%s) - start)) s"
