@@ -38,6 +38,8 @@ struct SweepCliOptions {
   bool resume = false;
   bool check = false;
   std::string certs;
+  std::size_t warm_block = SweepOptions{}.warm_block;
+  double timeout = 0.0;
   std::optional<Objective> objective;
   SolverSettings solver;
 };
@@ -217,16 +219,20 @@ int run_sweep_command(const SweepCliOptions& o) {
   options.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   if (!o.shard.empty()) std::tie(options.shard_index, options.shard_count) = parse_shard(o.shard);
   options.certs_dir = o.certs;
+  options.warm_block = o.warm_block;
+  options.timeout = o.timeout;
   const SweepPlan plan(base, Grid(std::move(axes), o.zip), options);
 
-  // Every point is loaded once before any solve: a key or value that no point accepts is a
-  // usage error; some invalid points are reported and become records.
+  // Points are loaded, before any solve, until one is valid: a key or value that no point
+  // accepts is a usage error. The rest are loaded once, by the workers (--check loads them all
+  // here), and invalid ones become records, counted on stderr at the end.
   const std::vector<std::size_t> mine = plan.indices();
   std::size_t invalid = 0;
   std::string first_invalid;
   for (const std::size_t i : mine) {
     try {
       problem_from_json(plan.point_document(i));
+      if (!o.check) break;
     } catch (const InputError& e) {
       if (invalid++ == 0) first_invalid = "point " + std::to_string(i) + ": " + e.what();
     }
@@ -234,12 +240,9 @@ int run_sweep_command(const SweepCliOptions& o) {
   if (!mine.empty() && invalid == mine.size()) {
     throw InputError("", "every point of the sweep is invalid; " + first_invalid);
   }
-  if (invalid > 0) {
-    std::cerr << "helisynth sweep: " << invalid << " of " << mine.size() << " points are invalid (recorded with "
-              << "their error); first: " << first_invalid << "\n";
-  }
 
   if (o.check) {
+    if (invalid > 0) std::cerr << "helisynth sweep: first invalid " << first_invalid << "\n";
     std::cout << "helisynth sweep: " << plan.grid().size() << " points, " << mine.size() << " in this shard, "
               << invalid << " invalid\n";
     return kExitOk;
@@ -280,11 +283,23 @@ int run_sweep_command(const SweepCliOptions& o) {
   for (const std::size_t i : mine) {
     if (!done.count(i)) todo.push_back(i);
   }
-  Progress progress(::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
-  run_sweep(plan, todo, [&](const json& record) {
-    out->write(csv ? csv_line(record, columns) : record.dump() + "\n");
-    progress.add(is_failure(record));
-  });
+  invalid = 0;
+  first_invalid.clear();
+  {
+    Progress progress(::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
+    run_sweep(plan, todo, [&](const json& record) {
+      out->write(csv ? csv_line(record, columns) : record.dump() + "\n");
+      progress.add(is_failure(record));
+      if (record["status"] == "invalid" && invalid++ == 0) {
+        first_invalid = "point " + std::to_string(record["index"].get<std::size_t>()) + ": " +
+                        record["error"].get<std::string>();
+      }
+    });
+  }
+  if (invalid > 0) {
+    std::cerr << "helisynth sweep: " << invalid << " of " << todo.size() << " points run were invalid (recorded "
+              << "with their error); first: " << first_invalid << "\n";
+  }
   return kExitOk;
 }
 
@@ -313,6 +328,15 @@ void setup_sweep(CLI::App& app, Runner& run) {
   sub->add_option("-o,--output", o->output, "Output file (.csv: CSV; else JSON Lines); default stdout");
   sub->add_flag("--resume", o->resume, "Skip the points already in OUT (which must be this sweep's output)");
   sub->add_flag("--check", o->check, "Check the keys and load every point, print the point count, solve nothing");
+  sub->add_option("--warm-block", o->warm_block,
+                  "K: each row of the last axis in blocks of K points; a block's first point is solved cold\n"
+                  "and the others start from its solution (1: every point cold). Part of the sweep's identity")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--timeout", o->timeout,
+                  "SECONDS: a point whose solve runs longer is killed and recorded as an error (wall time:\n"
+                  "such a record depends on the machine and its load); default: no limit")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--certs", o->certs, "Folder for each solved point's certificate (point-<index>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
       "--objective", [o](const Objective& objective) { o->objective = objective; },
