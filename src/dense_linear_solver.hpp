@@ -11,7 +11,18 @@
 // Storage (the MA27 workspaces, owned by Ipopt): A[0, nz) holds the triplet values Ipopt
 // writes, A[nz, nz + n^2) the dense factor (column-major, lower triangle); IW[0] = nz,
 // IW[1] = the method (0 Cholesky, 1 Bunch-Kaufman), IW[2] = n, IW[3, 3 + n) the pivots.
+#include <optional>
+
+#include <Eigen/Core>
+
 namespace helisynth::detail {
+
+/// Solves H x = b for a symmetric positive definite H (lower triangle read) by LAPACK's
+/// blocked Cholesky (dpotrf/dpotrs): nullopt when the factorisation finds H not positive
+/// definite. The path-following's own dense solves (predictor, Newton decrement, first mu)
+/// use it: OpenBLAS's kernels are 2-4x Eigen's portable ones from a few hundred unknowns on
+/// (docs/PERFORMANCE.md).
+std::optional<Eigen::VectorXd> spd_solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& b);
 
 using fortran_int = int;  // Ipopt's FORTRAN_INTEGER_TYPE (checked where Ipopt is included)
 

@@ -89,10 +89,12 @@ class CentringNlp : public Ipopt::TNLP {
       return true;
     }
     if (!refresh(x, new_x)) return false;
-    const Eigen::MatrixXd& H = f_->hessian();
+    const Eigen::MatrixXd& H = f_->hessian();  // symmetric, both triangles stored
     Ipopt::Index k = 0;
-    for (Ipopt::Index i = 0; i < n; ++i)
-      for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * H(i, j);
+    for (Ipopt::Index i = 0; i < n; ++i) {  // row i of the lower triangle = column i's head
+      const double* column = H.col(i).data();
+      for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * column[j];
+    }
     return true;
   }
 

@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "barrier.hpp"
+#include "dense_linear_solver.hpp"
 #include "helisynth/json.hpp"
 #include "format.hpp"
 #include "reduce.hpp"
@@ -147,8 +148,9 @@ double newton_decrement(BarrierFunction& f, const Eigen::VectorXd& z) {
   if (!f.evaluate(z.data())) return std::numeric_limits<double>::infinity();
   const Eigen::VectorXd& g = f.gradient();
   const Eigen::MatrixXd& H = f.hessian();
-  Eigen::LLT<Eigen::MatrixXd> llt(H);  // H > 0 inside the domain
-  const double l2 = g.dot(llt.solve(g)) / f.mu();
+  const auto Hg = detail::spd_solve(H, g);  // H > 0 inside the domain
+  if (!Hg) return std::numeric_limits<double>::infinity();
+  const double l2 = g.dot(*Hg) / f.mu();
   return std::sqrt(std::max(0.0, l2));
 }
 
@@ -177,8 +179,9 @@ struct PathOutcome {
 Eigen::VectorXd predict(BarrierFunction& centred, const Eigen::VectorXd& z, const Eigen::VectorXd& c,
                         double sigma, BarrierFunction& next) {
   if (!centred.evaluate(z.data())) return z;
-  const Eigen::VectorXd d = -(1.0 - sigma) * centred.hessian().llt().solve(c);  // H > 0
-  if (!d.allFinite()) return z;
+  const auto Hc = detail::spd_solve(centred.hessian(), c);  // H > 0
+  if (!Hc || !Hc->allFinite()) return z;
+  const Eigen::VectorXd d = -(1.0 - sigma) * *Hc;
   double step = 1.0;
   for (int k = 0; k < 8; ++k, step *= 0.5) {
     const Eigen::VectorXd trial = z + step * d;
@@ -197,10 +200,9 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
   if (!b.evaluate(z0.data())) return fallback;
   const Eigen::VectorXd& c = b.linear_objective();
   const Eigen::VectorXd g = b.gradient() - c;  // barrier part only (mu = 1)
-  Eigen::LLT<Eigen::MatrixXd> llt(b.hessian());
-  if (llt.info() != Eigen::Success) return fallback;
-  const Eigen::VectorXd Hc = llt.solve(c);
-  const double s = -Hc.dot(g) / Hc.dot(c);
+  const auto Hc = detail::spd_solve(b.hessian(), c);
+  if (!Hc) return fallback;
+  const double s = -Hc->dot(g) / Hc->dot(c);
   return std::isfinite(s) && s > 0.0 ? std::min(1.0 / s, 1e6) : fallback;
 }
 
@@ -330,7 +332,7 @@ double radius_estimate(const Lmi& lmi, const std::vector<DualBlock>& Z) {
   if (Z.size() != lmi.blocks.size()) return 0.0;
   const auto [c0, r] = dual_values(lmi, Z);
   if (!(c0 > 0.0)) return 0.0;
-  return c0 / std::max(r.lpNorm<1>(), std::numeric_limits<double>::min());
+  return c0 / std::max(r.norm(), std::numeric_limits<double>::min());  // the 2-norm the proof uses
 }
 
 // Least-norm correction onto { Z : sum_k <Z_k, F_ki> = 0 for all i }: Z_k -= sum_i l_i F_ki

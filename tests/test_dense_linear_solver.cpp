@@ -120,6 +120,30 @@ TEST(DenseLinearSolver, InertiaAndSolutionOnMatricesOfKnownSpectrum) {
   }
 }
 
+// The path-following's own dense solves: x = Q diag(1/lambda) Q^T b exactly (a second
+// method, from the construction), and a matrix with one negative eigenvalue is refused.
+TEST(DenseLinearSolver, SpdSolveMatchesTheSpectralSolutionAndRefusesIndefinite) {
+  std::mt19937 rng(20261218);
+  std::uniform_real_distribution<double> mag(0.1, 10.0);
+  for (int n : {1, 4, 40, 300}) {
+    Eigen::VectorXd lambda(n);
+    for (int i = 0; i < n; ++i) lambda[i] = mag(rng);
+    std::normal_distribution<double> g;
+    Eigen::MatrixXd G(n, n);
+    for (Eigen::Index i = 0; i < G.size(); ++i) G.data()[i] = g(rng);
+    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(G).householderQ();
+    const Eigen::MatrixXd A = Q * lambda.asDiagonal() * Q.transpose();
+    const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1.0, 2.0);
+    const Eigen::VectorXd expected = Q * lambda.cwiseInverse().asDiagonal() * (Q.transpose() * b);
+    const auto x = d::spd_solve(A, b);
+    ASSERT_TRUE(x.has_value()) << "n = " << n;
+    EXPECT_LE((*x - expected).norm(), 1e-12 * (1.0 + expected.norm())) << "n = " << n;
+    lambda[n / 2] = -1.0;
+    EXPECT_FALSE(d::spd_solve(Q * lambda.asDiagonal() * Q.transpose(), b).has_value()) << "n = " << n;
+  }
+  EXPECT_FALSE(d::spd_solve(Eigen::MatrixXd::Identity(3, 3), Eigen::VectorXd::Ones(2)).has_value());
+}
+
 TEST(DenseLinearSolver, ZeroDiagonalNeedsTwoByTwoPivots) {
   // [[0, 1], [1, 0]]: eigenvalues +1 and -1; no 1 x 1 pivot exists, Cholesky fails at once.
   Eigen::MatrixXd A(2, 2);
