@@ -161,6 +161,15 @@ class NewtonEngine {
   std::unique_ptr<Backend> backend_;
 };
 
+/// How many getrusage(RUSAGE_SELF) calls Ipopt has made inside NewtonEngine::minimise in
+/// this process, each answered from CLOCK_MONOTONIC instead of a system call (see
+/// ipopt_backend.cpp): a test checks that the interposition is in effect.
+long long ipopt_clock_reads();
+
+/// Tests only: false sends Ipopt's getrusage calls to the system call again (the default,
+/// true, is the cheap clock), so that a test can show the iterates do not depend on it.
+void set_ipopt_cheap_clock(bool enabled);
+
 /// "Ipopt 3.11.9, dense LDL^T" or "Ipopt 3.11.9, MUMPS".
 std::string newton_engine_name(LinearSolver linear_solver);
 

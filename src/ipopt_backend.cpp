@@ -4,7 +4,13 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 #include <IpoptConfig.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <cstring>
+#include <ctime>
 #include <string>
 
 #include "barrier.hpp"
@@ -12,6 +18,27 @@
 
 namespace helisynth::detail {
 namespace {
+
+// Ipopt 3.11 times every task of every iteration with getrusage(2) (its CpuTime() and
+// SysTime(), about 90 calls per Newton iteration), and has no option to turn that off (3.14's
+// `timing_statistics` came for this reason). A getrusage is a system call, ~1.4 us on the
+// virtual machines we measure on: half the time of a small solve (docs/PERFORMANCE.md).
+// While a thread is inside an Ipopt call (IpoptClockScope), its getrusage(RUSAGE_SELF) is
+// answered from the vDSO's CLOCK_MONOTONIC instead: ru_utime = elapsed seconds, every other
+// field 0. Ipopt reads those values only for its timing statistics and its max_cpu_time test
+// (default 1e6 s, never set by helisynth), so no iterate or verdict depends on them; every
+// other caller, and every thread outside an Ipopt call, gets the real system call.
+thread_local bool t_inside_ipopt = false;
+std::atomic<long long> g_clock_reads{0};
+std::atomic<bool> g_cheap_clock{true};
+
+class IpoptClockScope {
+ public:
+  IpoptClockScope() { t_inside_ipopt = g_cheap_clock.load(std::memory_order_relaxed); }
+  ~IpoptClockScope() { t_inside_ipopt = false; }
+  IpoptClockScope(const IpoptClockScope&) = delete;
+  IpoptClockScope& operator=(const IpoptClockScope&) = delete;
+};
 
 // Unconstrained NLP  min_z phi(z)  for one barrier weight. phi is +inf outside the domain
 // {S_k(z) > 0}; Ipopt is told so through an evaluation error, which makes its line search
@@ -189,7 +216,11 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
   if (!again) nlp = new CentringNlp(f.dimension());
   nlp->reset(f, z0);
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(GetRawPtr(nlp));
-  const Ipopt::ApplicationReturnStatus status = again ? app->ReOptimizeTNLP(tnlp) : app->OptimizeTNLP(tnlp);
+  Ipopt::ApplicationReturnStatus status;
+  {
+    IpoptClockScope clock;
+    status = again ? app->ReOptimizeTNLP(tnlp) : app->OptimizeTNLP(tnlp);
+  }
   out.z = nlp->solution();
   Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   if (IsValid(stats)) out.iterations = stats->IterationCount();
@@ -231,4 +262,23 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
   return out;
 }
 
+long long ipopt_clock_reads() { return g_clock_reads.load(std::memory_order_relaxed); }
+
+void set_ipopt_cheap_clock(bool enabled) { g_cheap_clock.store(enabled, std::memory_order_relaxed); }
+
 }  // namespace helisynth::detail
+
+// The executable's definition comes first in the dynamic linker's search order, so libipopt's
+// calls land here (the linker exports it because libipopt.so references it;
+// `IpoptClock.SolveReadsTheCheapClock` fails if a build ever stops doing so).
+extern "C" int getrusage(__rusage_who_t who, struct rusage* usage) noexcept {
+  if (!helisynth::detail::t_inside_ipopt || who != RUSAGE_SELF || usage == nullptr)
+    return static_cast<int>(syscall(SYS_getrusage, who, usage));
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  std::memset(usage, 0, sizeof *usage);
+  usage->ru_utime.tv_sec = now.tv_sec;
+  usage->ru_utime.tv_usec = static_cast<suseconds_t>(now.tv_nsec / 1000);
+  helisynth::detail::g_clock_reads.fetch_add(1, std::memory_order_relaxed);
+  return 0;
+}

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <Eigen/Eigenvalues>
@@ -363,6 +364,31 @@ TEST(SolveIsolation, OptionFileInCurrentFolderIsIgnored) {
   EXPECT_EQ(hostile.t, clean.t);  // bit-identical: same options, same iterates
   EXPECT_EQ(hostile.info.newton_iterations, clean.info.newton_iterations);
   EXPECT_EQ(hostile.x, clean.x);
+}
+
+// Ipopt's task timers read the cheap clock inside a solve (src/ipopt_backend.cpp): the
+// interposed getrusage must be the one libipopt calls (a build that stopped exporting it
+// would read 0 here), the iterates must be bit-identical with the real system call, and
+// outside a solve getrusage must be the kernel's (the cheap clock reports ru_maxrss 0; a
+// running process has a resident set).
+TEST(IpoptClock, SolveReadsTheCheapClockAndIteratesDoNotDependOnIt) {
+  const Lmi lmi = build_lmi(helicopter(0.2, 0.3, true));
+  const long long before = detail::ipopt_clock_reads();
+  const SolveResult cheap = solve_lmi(lmi, Objective::Feasibility);
+  const long long reads = detail::ipopt_clock_reads() - before;
+  EXPECT_GE(reads, cheap.info.newton_iterations) << "libipopt's getrusage calls do not reach the interposed one";
+  detail::set_ipopt_cheap_clock(false);
+  const SolveResult real = solve_lmi(lmi, Objective::Feasibility);
+  detail::set_ipopt_cheap_clock(true);
+  EXPECT_EQ(detail::ipopt_clock_reads() - before, reads);  // none while switched off
+  EXPECT_EQ(real.status, cheap.status);
+  EXPECT_EQ(real.t, cheap.t);
+  EXPECT_EQ(real.info.newton_iterations, cheap.info.newton_iterations);
+  EXPECT_EQ(real.x, cheap.x);
+  struct rusage usage {};
+  ASSERT_EQ(getrusage(RUSAGE_SELF, &usage), 0);
+  EXPECT_GT(usage.ru_maxrss, 0);
+  EXPECT_EQ(detail::ipopt_clock_reads() - before, reads);
 }
 
 // feasp's radius at the ends of the double range: R^2 over- or underflows, the solve must not.
