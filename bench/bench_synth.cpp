@@ -69,8 +69,10 @@ void BM_Solve(benchmark::State& state) {
   }
   record(state, lmi, r);
 }
-BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+// The paper's LMI at every n of `compare_peers.py --scaling`, which runs these alternately
+// with cvxopt for its warm-solve columns.
+BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, true)->Name("BM_FeasibleReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
 // n = 32 (4135 variables, a 4135 x 4135 dense Newton system) takes about a minute: one

@@ -28,10 +28,15 @@ either.
 (in-process solve time) and cvxopt (solvers.sdp time) and print both medians and their ratio,
 plus the whole helisynth process against the whole `reference_lmi.py solve` process, and CPU
 times (helisynth's whole process, from getrusage of the children, against cvxopt's
-solvers.sdp CPU time), which the machine's load distorts less than wall times.
+solvers.sdp CPU time), which the machine's load distorts less than wall times. The synth
+solve is the first in a fresh process (cold caches, lazy binding) while cvxopt's is repeated
+in this one, so with build/bench/bench_synth present each run also times helisynth's solve
+repeated in one process (`BM_SynthPaperProblem`): `warm_solve_ratio` compares like with like.
 
 --scaling K: the paper's LMI at n = 1 ... 16 channels, helisynth (reduced and --no-reduce)
-against cvxopt, K alternating runs for n <= 6 and one above (cvxopt takes minutes at n = 16).
+against cvxopt, K alternating runs for n <= 6 and one above (cvxopt takes minutes at n = 16);
+with build/bench/bench_synth also helisynth's warm solves (`BM_PrintedReduced/n`,
+`BM_PrintedFull/n`) in the same loop.
 
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
                         [--paper-ratio K] [--scaling K [--scaling-n N ...]]
@@ -144,6 +149,30 @@ def solve_helisynth(exe, path, tmp, extra=()):
     return {"ok": True, "t": s["t"], "status": s["status"], "solve": s["seconds"], "process": wall}
 
 
+def warm_helisynth_solve(bench):
+    """Median seconds of `BM_SynthPaperProblem` (build_lmi + solve_lmi of the bundled paper
+    problem, repeated in one process): helisynth's solve with warm caches, the way the
+    cvxopt solve is timed (its import and first call are outside the loop)."""
+    p, _ = run([bench, "--benchmark_filter=^BM_SynthPaperProblem$", "--benchmark_min_time=0.2",
+                "--benchmark_format=json"])
+    rows = json.loads(p.stdout)["benchmarks"]
+    unit = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[rows[0]["time_unit"]]
+    return rows[0]["real_time"] * unit
+
+
+def warm_scaling_solves(bench, n):
+    """Median seconds of `BM_PrintedReduced/n` and `BM_PrintedFull/n` (the paper's LMI at n
+    channels, solved repeatedly in one process), or (None, None) without the bench binary."""
+    if not os.path.exists(bench):
+        return None, None
+    p, _ = run([bench, "--benchmark_filter=^BM_Printed(Reduced|Full)/%d$" % n, "--benchmark_min_time=0.1",
+                "--benchmark_format=json"])
+    unit = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
+    got = {row["name"].split("/")[0]: row["real_time"] * unit[row["time_unit"]]
+           for row in json.loads(p.stdout)["benchmarks"]}
+    return got.get("BM_PrintedReduced"), got.get("BM_PrintedFull")
+
+
 def solve_cvxopt(spec):
     timer = {"solve": 0.0, "solve_cpu": 0.0}
     inner = ref.solvers.sdp
@@ -203,7 +232,7 @@ def paper_ratio(args):
     path = os.path.join(ROOT, "problems", "aerospace2023.json")
     with open(path) as fh:
         spec = problem_to_spec(json.load(fh))
-    h_solve, c_solve, h_proc, c_proc, h_cpu, c_cpu = [], [], [], [], [], []
+    h_solve, c_solve, h_proc, c_proc, h_cpu, c_cpu, w_solve = [], [], [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.paper_ratio):
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -214,6 +243,8 @@ def paper_ratio(args):
             c_cpu.append(c["solve_cpu"])
             _, c_wall = run([sys.executable, os.path.join(ROOT, "scripts", "reference_lmi.py"), "solve",
                              "--n", "4", "--M1", "0.2", "--M2", "0.3"])
+            if os.path.exists(args.bench):
+                w_solve.append(warm_helisynth_solve(args.bench))
             h_solve.append(h["solve"])
             h_proc.append(h["process"])
             c_solve.append(c["solve"])
@@ -226,6 +257,9 @@ def paper_ratio(args):
            "process_ratio": med(c_proc) / med(h_proc),
            "helisynth_process_cpu_ms": 1e3 * med(h_cpu), "cvxopt_solve_cpu_ms": 1e3 * med(c_cpu),
            "cpu_ratio_cvxopt_solve_over_helisynth_process": med(c_cpu) / med(h_cpu)}
+    if w_solve:  # both warm: helisynth's solve repeated in one process, as cvxopt's is
+        out["helisynth_warm_solve_ms"] = 1e3 * med(w_solve)
+        out["warm_solve_ratio"] = med(c_solve) / med(w_solve)
     print(json.dumps(out, indent=1))
     return 0
 
@@ -247,10 +281,14 @@ def scaling(args):
             with open(path, "w") as fh:
                 json.dump(doc, fh)
             runs = args.scaling if n <= 6 else 1  # cvxopt needs seconds to minutes above n = 6
-            h, hf, c, t = [], [], [], {}
+            h, hf, c, t, w, wf = [], [], [], {}, [], []
             for _ in range(runs):
                 r = solve_helisynth(args.helisynth, path, tmp)
                 rf = solve_helisynth(args.helisynth, path, tmp, ("--no-reduce",))
+                warm, warm_full = warm_scaling_solves(args.bench, n)
+                if warm is not None and warm_full is not None:
+                    w.append(warm)
+                    wf.append(warm_full)
                 q = solve_cvxopt(problem_to_spec(doc))
                 h.append(r["solve"])
                 hf.append(rf["solve"])
@@ -259,11 +297,17 @@ def scaling(args):
             med = statistics.median
             row = {"n": n, "runs": runs, "helisynth_ms": 1e3 * med(h), "helisynth_full_ms": 1e3 * med(hf),
                    "cvxopt_ms": 1e3 * med(c), "ratio": med(c) / med(h), "ratio_full": med(c) / med(hf), "t": t}
+            warm_text = ""
+            if w:  # both warm: helisynth's solve repeated in one process, as cvxopt's is
+                row.update({"helisynth_warm_ms": 1e3 * med(w), "helisynth_full_warm_ms": 1e3 * med(wf),
+                            "warm_ratio": med(c) / med(w), "warm_ratio_full": med(c) / med(wf)})
+                warm_text = "  warm %7.2f / %9.2f ms  ratio %7.1f / %6.1f" % (
+                    row["helisynth_warm_ms"], row["helisynth_full_warm_ms"], row["warm_ratio"], row["warm_ratio_full"])
             rows.append(row)
-            print("n = %2d  helisynth %8.2f ms  --no-reduce %9.2f ms  cvxopt %10.2f ms  ratio %7.1f / %6.1f"
+            print("n = %2d  helisynth %8.2f ms  --no-reduce %9.2f ms  cvxopt %10.2f ms  ratio %7.1f / %6.1f%s"
                   "  t* %.9f %.9f %.9f" % (n, row["helisynth_ms"], row["helisynth_full_ms"], row["cvxopt_ms"],
-                                           row["ratio"], row["ratio_full"], t["helisynth"], t["helisynth_full"],
-                                           t["cvxopt"]), file=sys.stderr, flush=True)
+                                           row["ratio"], row["ratio_full"], warm_text, t["helisynth"],
+                                           t["helisynth_full"], t["cvxopt"]), file=sys.stderr, flush=True)
     print(json.dumps(rows, indent=1))
     return 0
 
@@ -271,6 +315,8 @@ def scaling(args):
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--helisynth", default=os.path.join(ROOT, "build", "helisynth"))
+    ap.add_argument("--bench", default=os.path.join(ROOT, "build", "bench", "bench_synth"),
+                    help="bench_synth, for --paper-ratio's warm solve (skipped when missing)")
     ap.add_argument("--cases", type=int, default=24, help="generated cases")
     ap.add_argument("--seed", type=int, default=2023)
     ap.add_argument("--json", action="store_true", help="JSON on stdout instead of the table")
