@@ -203,6 +203,15 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
     out.message = "Ipopt failed to initialise";
     return out;
   }
+  // Ipopt's iteration 0 stops at once when the start is already centred: with no
+  // constraints, bounds or scaling its test is |grad phi(z0)|_inf <= tol (and <= dual_inf_tol,
+  // set equal below), it returns z0 untouched, and the call costs its whole set-up (~1/3 of a
+  // Newton iteration of a small LMI). The same test here gives the same outcome without it.
+  if (f.evaluate(z0.data()) && f.gradient().lpNorm<Eigen::Infinity>() <= s.tol) {
+    out.converged = true;
+    out.message = "centred";
+    return out;
+  }
   Ipopt::IpoptApplication* app = GetRawPtr(backend_->app);
   auto& opt = *app->Options();
   opt.SetNumericValue("tol", s.tol);

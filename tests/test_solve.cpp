@@ -321,6 +321,33 @@ TEST(Barrier, OutsideTheDomainIsAnEvaluationError) {
   EXPECT_FALSE(f.evaluate(z.data()));
 }
 
+// A centring from a point that is already centred returns it untouched without calling
+// Ipopt (Ipopt's own iteration-0 test would stop there too: |grad|_inf <= tol); the clock
+// counter shows that no Ipopt call ran. From an off-centre point Ipopt runs.
+TEST(NewtonEngine, CentredStartReturnsWithoutCallingIpopt) {
+  const Lmi lmi = build_lmi(helicopter(0.2, 0.3, false));
+  detail::BarrierFunction f(lmi, detail::BarrierMode::Feasibility, 1.0, 0.0, 1e9);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(lmi.variables.count + 1);
+  z[z.size() - 1] = 100.0;
+  ASSERT_TRUE(f.evaluate(z.data()));
+  detail::NewtonEngine engine(false, LinearSolver::Dense);
+  detail::NewtonSettings tight;
+  tight.tol = 1e-9;
+  const long long before = detail::ipopt_clock_reads();
+  const detail::NewtonOutcome first = engine.minimise(f, z, tight);
+  ASSERT_TRUE(first.converged) << first.message;
+  EXPECT_GT(first.iterations, 0);
+  const long long after_first = detail::ipopt_clock_reads();
+  EXPECT_GT(after_first, before);
+  ASSERT_TRUE(f.evaluate(first.z.data()));
+  ASSERT_LE(f.gradient().lpNorm<Eigen::Infinity>(), tight.tol);
+  const detail::NewtonOutcome again = engine.minimise(f, first.z, tight);
+  EXPECT_TRUE(again.converged);
+  EXPECT_EQ(again.iterations, 0);
+  EXPECT_EQ(again.z, first.z);
+  EXPECT_EQ(detail::ipopt_clock_reads(), after_first);  // Ipopt was not called
+}
+
 // For M2 >= 1/4 no eps makes (31) feasible (derivation in scripts/reference_lmi.py: the
 // Schur blocks give (eps5 - y)^2 < (eps5 - y^2/eps6)(eps5 - 2 eps6 sqrt(M2)), impossible when
 // sqrt(M2) >= 1/2). Numerically: with every eps free over six decades, t* stays positive and
