@@ -448,6 +448,12 @@ def table_cases():
     s = all_free(paper(4, "corrected"), which=(3, 4, 5, 6))
     s.M1 = s.M2 = 0.01
     cases.append(("default_problem_n4_corrected", s))
+    # Inside the (M1, M2) frontier of the README's worked example, where the last centring
+    # used to stall at the rounding floor for 200 Newton iterations (tests/test_reference.cpp).
+    for M1, M2 in ((0.025, 0.025), (0.01, 0.035)):
+        s = all_free(paper(1, "corrected"))
+        s.M1, s.M2 = M1, M2
+        cases.append(("near_frontier_M1_%g_M2_%g_eps_free_all_n1_corrected" % (M1, M2), s))
     return cases
 
 

@@ -174,6 +174,12 @@ NewtonEngine::NewtonEngine(bool verbose, LinearSolver linear_solver) : backend_(
   opt.SetStringValue("hessian_approximation", "exact");
   opt.SetStringValue("nlp_scaling_method", "none");
   opt.SetIntegerValue("min_refinement_steps", 0);
+  // A Newton direction below 1e-13 relative to every component is rounding noise (at the
+  // last centre S_k has condition ~1/mu); Ipopt's default, 10 eps, let the last centring of a
+  // near-boundary LMI cycle at that floor for 200 iterations (its watchdog and line search
+  // turning over steps of ~7e-14). Two such directions in a row end the call, which reports
+  // "Newton step below rounding level" (docs/PERFORMANCE.md).
+  opt.SetNumericValue("tiny_step_tol", 1e-13);
   if (linear_solver == LinearSolver::Dense) {
     // Ipopt's MA27 slot, filled with the dense factorisation of dense_linear_solver.hpp; the
     // workspace it asks for is exact, so no headroom (the factors alone, n^2 doubles).

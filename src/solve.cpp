@@ -211,6 +211,8 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
 // needs); the last one is polished to newton_tol, because the gap bound and the dual point
 // are only as good as its centring.
 // mu_start > 0 resumes the path at that weight (a warm start) instead of the most central one.
+// A warm path (mu_start > 0, from another problem's point) gives up at its first stall
+// instead of retreating: the caller then solves cold, which costs less than the retreats.
 PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMode mode, double margin,
                         Eigen::VectorXd z0, const SolverSettings& s, double mu_start = 0.0) {
   PathOutcome out;
@@ -241,6 +243,14 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   // per iteration. A loose centring is therefore capped, and when it fails the path retreats
   // to the last centre with a shorter step sigma <- sqrt(sigma).
   loose.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
+  // The last centring of a path starts at the predictor's point, a few Newton steps from its
+  // centre. When Ipopt's gradient test has not passed after kLooseNewtonCap iterations it is
+  // at the rounding floor: near the feasibility boundary the objective's rounding noise
+  // stalls Ipopt's line search with a gradient of ~1e-5 (steps of ~1e-9 cut to 2e-3 of their
+  // length, 200 iterations until its limit). The Newton decrement, measured after the call,
+  // then decides as it does for a loose step. An analytic centre (Centre) is one centring
+  // from wherever phase 1 ended, so it keeps the full budget.
+  if (mode != BarrierMode::Centre) tight.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
   double sigma = s.mu_factor;
   Eigen::VectorXd centre;
   double centre_mu = 0.0;
@@ -262,6 +272,12 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     // something (the last centre, or a centring that Ipopt did not call converged).
     if (inside && (last || !r.converged)) out.decrement = newton_decrement(f, r.z);
     const bool stalled = !inside || (!r.converged && out.decrement > 0.5);
+    if (stalled && mu_start > 0.0) {
+      out.ok = false;
+      out.failure = SolveReason::NumericalFailure;
+      out.message = "warm path stalled: " + r.message;
+      return out;
+    }
     if (stalled && centre.size() > 0 && retreats < kMaxRetreats && mode != BarrierMode::Centre) {
       sigma = std::sqrt(sigma);
       mu = centre_mu * sigma;

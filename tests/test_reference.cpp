@@ -54,3 +54,25 @@ TEST(ReferenceCvxopt, TStarAgreesOnEveryCase) {
     EXPECT_NE(r.status, SolveStatus::Inaccurate) << name << ": " << r.info.message;
   }
 }
+
+// Inside the (M1, M2) frontier of the README's worked example the last centring used to sit at
+// the rounding floor (gradient ~4e-5, Ipopt's line search cutting steps of ~1e-9 to 2e-3)
+// until Ipopt's 200-iteration limit: 234 and 236 Newton iterations on these two cases, where
+// the path needs ~42.
+// The last centring is now capped like a loose one, and Newton directions below 1e-13
+// relative count as rounding noise (Ipopt's tiny_step_tol). The Newton decrement decides
+// (solve.cpp), and t* must still agree with cvxopt (the case above checks that).
+TEST(ReferenceCvxopt, NearTheFrontierTheLastCentringDoesNotStall) {
+  const nlohmann::json ref = load_reference();
+  int cases = 0;
+  for (const auto& c : ref.at("cases")) {
+    const std::string name = c.at("name").get<std::string>();
+    if (name.rfind("near_frontier_", 0) != 0) continue;
+    ++cases;
+    const SolveResult r = solve_lmi(build_lmi(params_of(c.at("spec"))), Objective::Feasibility);
+    EXPECT_NEAR(r.t, c.at("t_star").get<double>(), 1e-6) << name;
+    EXPECT_LE(r.info.newton_iterations, 100) << name;
+    EXPECT_LT(r.info.newton_decrement, 0.5) << name;
+  }
+  EXPECT_EQ(cases, 2);
+}

@@ -563,6 +563,24 @@ TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
   EXPECT_EQ(rejected.status, solve_lmi(lmi, Objective::Feasibility).status);
 }
 
+// A warm path that stalls is abandoned at once for the cold start. On this pair (the README's
+// worked example, M1 = 0.0025, from M2 = 0 to 0.0075 with every eps free) the warm path's
+// centring stalls at mu = 1e-5; retreating with ever shorter mu steps used to cost 218 Newton
+// iterations against 36 cold. Same t* as cold, and the waste is bounded.
+TEST(SolveWarmStart, StalledWarmPathFallsBackToColdAtOnce) {
+  LmiParams p = helicopter(0.0025, 0.0, true);
+  const SolveResult anchor = solve_lmi(build_lmi(p), Objective::Feasibility);
+  ASSERT_EQ(anchor.status, SolveStatus::Feasible);
+  p.M2 = 0.0075;
+  const Lmi lmi = build_lmi(p);
+  const SolveResult cold = solve_lmi(lmi, Objective::Feasibility);
+  const SolveResult warm = solve_lmi(lmi, Objective::Feasibility, {}, WarmStart{anchor.x, 1e-3});
+  EXPECT_EQ(warm.status, cold.status) << warm.info.message;
+  EXPECT_NEAR(warm.t, cold.t, 1e-7);
+  EXPECT_FALSE(warm.info.warm_started);  // abandoned for the cold start
+  EXPECT_LE(warm.info.newton_iterations, cold.info.newton_iterations + 60);
+}
+
 // A radius small enough that the usual start point, pulled inside it, breaks the free eps'
 // lower bounds (four eps >= 0.01 need |x| >= 0.02): the solve starts inside the bound box
 // instead and decides; the dual point proves infeasibility within R (rigorous check).
