@@ -285,7 +285,8 @@ void set_ipopt_cheap_clock(bool enabled) { g_cheap_clock.store(enabled, std::mem
 
 // The executable's definition comes first in the dynamic linker's search order, so libipopt's
 // calls land here (the linker exports it because libipopt.so references it;
-// `IpoptClock.SolveReadsTheCheapClock` fails if a build ever stops doing so).
+// `IpoptClock.SolveReadsTheCheapClockAndIteratesDoNotDependOnIt` fails if a build ever stops
+// doing so).
 extern "C" int getrusage(__rusage_who_t who, struct rusage* usage) noexcept {
   if (!helisynth::detail::t_inside_ipopt || who != RUSAGE_SELF || usage == nullptr)
     return static_cast<int>(syscall(SYS_getrusage, who, usage));
