@@ -37,23 +37,6 @@ std::pair<int, int> entry_of(const MatrixGroup& g, int n, int r) {
   return {i, i + r};
 }
 
-bool entry_less(const SymEntry& a, const SymEntry& c) { return a.row != c.row ? a.row < c.row : a.col < c.col; }
-
-// Sorted, duplicates summed, zeros dropped.
-std::vector<SymEntry> canonical(std::vector<SymEntry> F) {
-  std::sort(F.begin(), F.end(), entry_less);
-  std::vector<SymEntry> out;
-  for (const auto& e : F) {
-    if (!out.empty() && out.back().row == e.row && out.back().col == e.col) {
-      out.back().value += e.value;
-    } else {
-      out.push_back(e);
-    }
-  }
-  out.erase(std::remove_if(out.begin(), out.end(), [](const SymEntry& e) { return e.value == 0.0; }), out.end());
-  return out;
-}
-
 }  // namespace
 
 bool BarrierFunction::detect_terms(const AffineBlock& b, const MatrixGroup& g, std::vector<KronTerm>& terms) const {
@@ -91,8 +74,8 @@ bool BarrierFunction::detect_terms(const AffineBlock& b, const MatrixGroup& g, s
         expected.push_back({bi, aj, t.c});
       }
     }
-    expected = canonical(std::move(expected));
-    std::vector<SymEntry> actual = canonical(b.F[static_cast<std::size_t>(g.offset + r)]);
+    expected = canonical_entries(std::move(expected));
+    std::vector<SymEntry> actual = canonical_entries(b.F[static_cast<std::size_t>(g.offset + r)]);
     if (expected.size() != actual.size()) return false;
     for (std::size_t q = 0; q < actual.size(); ++q) {
       const SymEntry& x = expected[q];

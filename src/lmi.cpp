@@ -5,6 +5,21 @@
 #include <string>
 
 namespace helisynth {
+
+std::vector<SymEntry> canonical_entries(std::vector<SymEntry> F) {
+  std::sort(F.begin(), F.end(),
+            [](const SymEntry& a, const SymEntry& c) { return a.row != c.row ? a.row < c.row : a.col < c.col; });
+  std::vector<SymEntry> out;
+  for (const auto& e : F) {
+    if (!out.empty() && out.back().row == e.row && out.back().col == e.col) {
+      out.back().value += e.value;
+    } else {
+      out.push_back(e);
+    }
+  }
+  out.erase(std::remove_if(out.begin(), out.end(), [](const SymEntry& e) { return e.value == 0.0; }), out.end());
+  return out;
+}
 namespace {
 
 // Accumulates coefficient matrices block by block. `place` writes an entry of block
@@ -80,24 +95,9 @@ AffineBlock make_block(std::string name, int size, bool relaxed, int nvars) {
   return b;
 }
 
-// Sorts each coefficient list and merges repeated (row, col) entries.
+// Sorts each coefficient list, merges repeated (row, col) entries and drops zeros.
 void compress(AffineBlock& b) {
-  for (auto& F : b.F) {
-    std::sort(F.begin(), F.end(), [](const SymEntry& a, const SymEntry& c) {
-      return a.row != c.row ? a.row < c.row : a.col < c.col;
-    });
-    std::vector<SymEntry> merged;
-    for (const auto& e : F) {
-      if (!merged.empty() && merged.back().row == e.row && merged.back().col == e.col) {
-        merged.back().value += e.value;
-      } else {
-        merged.push_back(e);
-      }
-    }
-    merged.erase(std::remove_if(merged.begin(), merged.end(), [](const SymEntry& e) { return e.value == 0.0; }),
-                 merged.end());
-    F = std::move(merged);
-  }
+  for (auto& F : b.F) F = canonical_entries(std::move(F));
 }
 
 // Block (row, col) of the 10 x 10 layout, 1-based as in MODEL.md.

@@ -33,6 +33,10 @@ struct SymEntry {
   double value;
 };
 
+/// A coefficient list in canonical form: sorted by (row, col), repeated entries summed,
+/// exact zeros dropped (what build_lmi stores, and what the barrier compares against).
+std::vector<SymEntry> canonical_entries(std::vector<SymEntry> F);
+
 struct AffineBlock {
   std::string name;
   int size = 0;
