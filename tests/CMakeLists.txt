@@ -25,3 +25,9 @@ set_tests_properties(slurm_array_sweep PROPERTIES LABELS slurm TIMEOUT 600 RUN_S
 add_test(NAME parallel_sweep
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/parallel_sweep.sh $<TARGET_FILE:helisynth>)
 set_tests_properties(parallel_sweep PROPERTIES TIMEOUT 600)
+
+# The plotting scripts on the tool's own output (issue 17 item 5), with Debian's python3 (numpy,
+# matplotlib; scripts/setup.sh installs them).
+add_test(NAME plots
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py $<TARGET_FILE:helisynth>)
+set_tests_properties(plots PROPERTIES TIMEOUT 600)
