@@ -38,8 +38,17 @@ against cvxopt, K alternating runs for n <= 6 and one above (cvxopt takes minute
 with build/bench/bench_synth also helisynth's warm solves (`BM_PrintedReduced/n`,
 `BM_PrintedFull/n`) in the same loop.
 
+--polytopic-timing K: issue 15's benchmark, problems/polytopic-0.5.json (64 vertex blocks of
+32 x 32), K alternating runs (default 5), medians of: helisynth synth (whole process, and its
+"seconds"; skipped with the error when the tool does not accept the file yet); CVXOPT as the
+whole process `reference_lmi.py solve-problem FILE --route cvxopt` (Python start, LMI build
+and solvers.sdp) and its solvers.sdp call alone (the route's "seconds"); CSDP as the whole
+`csdp` process on the SDPA-sparse file written beforehand (untimed) by `reference_lmi.py sdpa`,
+and on `helisynth export --format sdpa --no-radius` when the tool exports the form. t* of each.
+
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
                         [--paper-ratio K] [--scaling K [--scaling-n N ...]]
+                        [--polytopic-timing K [--polytopic-problem FILE]]
 Needs the Debian python (numpy, cvxopt) and the packages coinor-csdp, sdpa.
 """
 import argparse
@@ -312,6 +321,70 @@ def scaling(args):
     return 0
 
 
+def polytopic_timing(args):
+    """Issue 15's benchmark: helisynth, CVXOPT and CSDP on problems/polytopic-0.5.json, runs
+    alternating, medians of K (see the module docstring for what each time covers)."""
+    path = os.path.abspath(args.polytopic_problem)
+    script = os.path.join(ROOT, "scripts", "reference_lmi.py")
+    times = {k: [] for k in ("helisynth_process", "helisynth_solve", "cvxopt_process", "cvxopt_solve",
+                             "csdp_process", "csdp_export_process")}
+    t = {}
+    notes = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        dat = os.path.join(tmp, "reference.dat-s")
+        p, _ = run([sys.executable, script, "sdpa", path, "-o", dat])
+        if p.returncode != 0:
+            raise SystemExit("reference_lmi.py sdpa failed: %s" % p.stderr.strip()[-300:])
+        exported = os.path.join(tmp, "export.dat-s")
+        p, _ = run([args.helisynth, "export", path, "--format", "sdpa", "--no-radius", "-o", exported])
+        if p.returncode != 0 or not os.path.exists(exported):
+            notes["csdp_export"] = "helisynth export failed: %s" % (p.stderr or p.stdout).strip()[-200:]
+            exported = None
+        for _ in range(args.polytopic_timing):
+            h = solve_helisynth(args.helisynth, path, tmp)
+            if h["ok"]:
+                times["helisynth_process"].append(h["process"])
+                times["helisynth_solve"].append(h["solve"])
+                t["helisynth"] = h["t"]
+            else:
+                notes["helisynth"] = h["error"]
+            p, wall = run([sys.executable, script, "solve-problem", path, "--route", "cvxopt"])
+            if p.returncode == 0:
+                r = json.loads(p.stdout)["cvxopt"]
+                times["cvxopt_process"].append(wall)
+                times["cvxopt_solve"].append(r["seconds"])
+                t["cvxopt"] = r["t_star"]
+            else:
+                notes["cvxopt"] = p.stderr.strip()[-200:]
+            c = solve_csdp(dat, tmp)
+            if c["ok"]:
+                times["csdp_process"].append(c["process"])
+                t["csdp"] = c["t"]
+            else:
+                notes["csdp"] = c.get("error", "code %s" % c.get("code"))
+            if exported:
+                c = solve_csdp(exported, tmp)
+                if c["ok"]:
+                    times["csdp_export_process"].append(c["process"])
+                    t["csdp_export"] = c["t"]
+                else:
+                    notes["csdp_export"] = c.get("error", "code %s" % c.get("code"))
+    med = statistics.median
+    out = {"problem": os.path.relpath(path, ROOT), "runs": args.polytopic_timing,
+           "median_ms": {k: 1e3 * med(v) for k, v in times.items() if v},
+           "all_ms": {k: [1e3 * x for x in v] for k, v in times.items() if v}, "t_star": t, "failures": notes}
+    m = out["median_ms"]
+    if "helisynth_process" in m:
+        out["ratios"] = {"cvxopt_process / helisynth_process": m["cvxopt_process"] / m["helisynth_process"]
+                         if "cvxopt_process" in m else None,
+                         "cvxopt_solve / helisynth_solve": m["cvxopt_solve"] / m["helisynth_solve"]
+                         if "cvxopt_solve" in m else None,
+                         "csdp_process / helisynth_process": m["csdp_process"] / m["helisynth_process"]
+                         if "csdp_process" in m else None}
+    print(json.dumps(out, indent=1))
+    return 0
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--helisynth", default=os.path.join(ROOT, "build", "helisynth"))
@@ -325,7 +398,12 @@ def main(argv):
     ap.add_argument("--scaling", type=int, default=0, metavar="K",
                     help="only time the paper's LMI at n channels against cvxopt, K alternating runs (n <= 6)")
     ap.add_argument("--scaling-n", type=int, nargs="+", default=[1, 2, 3, 4, 6, 8, 12, 16], metavar="N")
+    ap.add_argument("--polytopic-timing", type=int, default=0, metavar="K", nargs="?", const=5,
+                    help="only time helisynth, CVXOPT and CSDP on --polytopic-problem, K runs (default 5)")
+    ap.add_argument("--polytopic-problem", default=os.path.join(ROOT, "problems", "polytopic-0.5.json"))
     args = ap.parse_args(argv)
+    if args.polytopic_timing > 0:
+        return polytopic_timing(args)
     if args.paper_ratio > 0:
         return paper_ratio(args)
     if args.scaling > 0:

@@ -41,17 +41,67 @@ matrices (a convex combination, which keeps feasibility, t and even |x|_2 <= R) 
 matrices are multiples of I, i.e. n copies of the n = 1 problem, where Y = Y^T. Hence t* does
 not depend on n nor on the layout; only the gains of a non-scalar solution do.
 
+The forms of issues 14 and 15 (`reference_lmi.py forms`, tests/data/reference_forms.json),
+built from a problem document as CONTRACT.md defines it (form_spec_from_problem is the only
+reader; every fixture case carries its complete document):
+  * data: M1 = 0 and M2 = max over the 8 corners of the rate box of sigma_max(D(w))^2 (MODEL.md
+    4a, numpy SVD, not rounded up: the tool rounds up, which moves t* by ~1e-16); delta =
+    sigma_max(U) with U of MODEL.md 4b (numpy SVD); or typed-in M1, M2, delta.
+  * sound form (MODEL.md 4b): the corrected 10-block M plus (1,11) P1, (11,11) -eps7 I,
+    (2,12) P2^T, (12,12) -eps8 I, Pi22 += (eps7 + eps8) delta^2 I (12n x 12n).
+  * polytopic bound (MODEL.md 4c, n = 4 only): one M block per vertex D_v (64), each (31)
+    without blocks 6 and 8 and without the (eps3 + eps4) M terms, with P2 D_v added to block
+    (1,2) and sym(P3 D_v) to block (2,2); with the sound form the blocks 11, 12 appended
+    (8n x 8n, 10n x 10n). D_v: row p of the 4x4 D is (0, 0, a1 r, a1 q), row q (0, a2 r, 0,
+    a2 p), row r (0, a3 q, a3 p, 0), each row at the 4 sign patterns of its two rates; a1, a2,
+    a3 from the airframe (MODEL.md 4a). eps3, eps4 are not variables then (null in lmi.epsilon).
+  * lmi.decay_rate alpha: (1,1) += 2 alpha P1, (1,2) += 2 alpha P2, (2,2) += 2 alpha P3 of every
+    M block.
+  * relaxed by t: every M block, -P, eps5 I - P1, eps6 I - P3, -gamma; eps bounds hard; no
+    radius (the tool's default 1e9 is inactive: x_norm2 is recorded, always < 1e5).
+  Each block is assembled with numpy from the decision matrices (form_M); its affine form in
+  x is read off at zero and at unit vectors (form_affine). Two routes solve the same program:
+  * cvxopt: cvxopt.solvers.sdp, abstol = reltol = feastol = the first of 1e-9, 1e-8, 1e-7 that
+    reports 'optimal' (every attempt recorded);
+  * csdp: the csdp binary (Debian coinor-csdp 6.2.0) on an SDPA-sparse file written by
+    write_sdpa (y = (x, t); one SDP block per relaxed block, one diagonal block for gamma + t
+    >= 0 and the eps bounds), param.csdp axtol = atytol = objtol = 1e-9, perturbobj = 0; t* is
+    the last entry of y in the solution file (full precision).
+  Per route: status, tolerance, t_star (the solver's objective), t_point (max lambda_max of
+  the relaxed blocks and -gamma at the returned x, recomputed with numpy), eps_bounds_hold,
+  the free eps at the solution, seconds. A case's t_star/t_point are cvxopt's when it reports
+  'optimal', else csdp's; routes_max_abs_difference is the spread of the routes' t*.
+
+`reference_lmi.py frontier attitude|rates ...`: the largest uniform box (attitude: phi_max =
+theta_max = s with the rate box --rates; rates: p = q = r = s, with --attitude for the sound
+form) with t* < 0, by bisection on the sign of t* between --lo and --hi to --tol, eps1 = eps2 =
+1, the others free in [0.01, --eps-max]; --route csdp for the polytopic bound (seconds per solve
+instead of tens); --channels 1 solves the typed-in data of the same boxes reduced.
+
 Usage:
     reference_lmi.py solve [--n 4] [--M1 0.2] [--M2 0.3] [--layout corrected|as-printed]
                            [--eps 1,1,1,1,1,1] [--free 3,4,5,6] [--eps-min 0.01]
                            [--eps-max 1000] [--radius R]
     reference_lmi.py table [--out tests/data/reference_tstar.json]
-Needs the Debian python (numpy, scipy, cvxopt); the pyenv python3 on PATH lacks them.
+    reference_lmi.py forms [--out tests/data/reference_forms.json]
+    reference_lmi.py solve-problem PROBLEM.json [--route cvxopt|csdp|both]
+    reference_lmi.py sdpa PROBLEM.json -o FILE.dat-s
+    reference_lmi.py frontier attitude|rates --lo A --hi B [--tol 1e-4] [--rates p,q,r]
+                     [--attitude phi,theta] [--form paper|sound] [--rate-bound norm|polytopic]
+                     [--eps-max 1000] [--channels N] [--route cvxopt|csdp]
+Needs the Debian python (numpy, scipy, cvxopt) and, for the csdp route, coinor-csdp; the pyenv
+python3 on PATH lacks them.
 """
 import argparse
+import itertools
 import json
 import math
+import os
+import re
+import subprocess
 import sys
+import tempfile
+import time
 from dataclasses import dataclass, field
 from typing import List, Optional
 
@@ -493,8 +543,688 @@ def write_table(path):
         f.write("\n")
 
 
+# ==== the forms of issues 14 and 15: sound (MODEL.md 4b), polytopic (4c), decay rate ========
+#
+# Everything below is built from MODEL.md 4, 4a, 4b, 4c and CONTRACT.md alone (no code of the
+# C++ tool), from a problem document as the tool reads it, so that a fixture's "problem" and
+# the program solved here cannot drift apart (form_spec_from_problem is the only parser).
+
+EPS_COUNT = 8
+FORM_TOLERANCE_LADDER = (1e-9, 1e-8, 1e-7)
+CSDP_PARAMS = "axtol=1e-9\natytol=1e-9\nobjtol=1e-9\nperturbobj=0\n"
+
+
+def airframe_coefficients(inertia):
+    """a1, a2, a3 of MODEL.md 4a: p' <- a1 q r, q' <- a2 p r, r' <- a3 p q."""
+    Jxx, Jyy, Jzz = inertia
+    return (Jyy - Jzz) / Jxx, (Jzz - Jxx) / Jyy, (Jxx - Jyy) / Jzz
+
+
+def m2_of_rate_box(inertia, rates):
+    """MODEL.md 4a: M2 = max over the 8 corners w of the box of sigma_max(D(w))^2 (D 3x3)."""
+    a1, a2, a3 = airframe_coefficients(inertia)
+    best = 0.0
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        p, q, r = (s * w for s, w in zip(signs, rates))
+        D = np.array([[0, a1 * r, a1 * q], [a2 * r, 0, a2 * p], [a3 * q, a3 * p, 0]])
+        best = max(best, float(np.linalg.svd(D, compute_uv=False)[0] ** 2))
+    return best
+
+
+def delta_of_attitude_box(attitude):
+    """MODEL.md 4b: delta = sigma_max(U), U the entrywise bound of |H(Omega) - I| on the box."""
+    ph, th = attitude
+    U = np.array([[0.0, math.sin(ph) * math.tan(th), math.tan(th)],
+                  [0.0, 1.0 - math.cos(ph), math.sin(ph)],
+                  [0.0, math.sin(ph) / math.cos(th), max(1.0 - math.cos(ph), 1.0 / math.cos(th) - 1.0)]])
+    return float(np.linalg.svd(U, compute_uv=False)[0])
+
+
+def polytope_vertices(inertia, rates):
+    """MODEL.md 4c: the 64 vertex matrices D_v (4x4, altitude row and column 0), named by the
+    six signs of the row vertices: row p by the signs of (q, r), row q of (p, r), row r of
+    (p, q). Row p of D is (0, 0, a1 r, a1 q), row q (0, a2 r, 0, a2 p), row r (0, a3 q, a3 p, 0)."""
+    a1, a2, a3 = airframe_coefficients(inertia)
+    pm, qm, rm = rates
+    out = []
+    for s in itertools.product((1, -1), repeat=6):
+        q1, r1, p2, r2, p3, q3 = (sg * v for sg, v in zip(s, (qm, rm, pm, rm, pm, qm)))
+        D = np.zeros((4, 4))
+        D[1, 2], D[1, 3] = a1 * r1, a1 * q1
+        D[2, 1], D[2, 3] = a2 * r2, a2 * p2
+        D[3, 1], D[3, 2] = a3 * q3, a3 * p3
+        out.append(("M[%s]" % "".join("+" if v > 0 else "-" for v in s), D))
+    return out
+
+
+@dataclass
+class FormSpec:
+    n: int = 4
+    form: str = "paper"           # "paper" (31) | "sound" (MODEL.md 4b)
+    rate_bound: str = "norm"      # "norm" (M2, eps3/eps4 blocks) | "polytopic" (MODEL.md 4c)
+    layout: str = "corrected"
+    M1: float = 0.0
+    M2: float = 0.0
+    delta: float = 0.0
+    alpha: float = 0.0            # lmi.decay_rate
+    vertices: list = field(default_factory=list)   # [(name, D_v)] for the polytopic bound
+    eps: List[Optional[float]] = field(default_factory=lambda: [1.0] * EPS_COUNT)
+    free: List[bool] = field(default_factory=lambda: [False] * EPS_COUNT)
+    eps_min: List[float] = field(default_factory=lambda: [0.0] * EPS_COUNT)
+    eps_max: List[float] = field(default_factory=lambda: [0.0] * EPS_COUNT)
+
+    def used(self):
+        """Indices 0..7 of the eps this form uses."""
+        idx = [0, 1, 4, 5] if self.rate_bound == "polytopic" else [0, 1, 2, 3, 4, 5]
+        if self.form == "sound":
+            idx += [6, 7]
+        return sorted(idx)
+
+    def free_indices(self):
+        return [i for i in self.used() if self.free[i]]
+
+
+def form_spec_from_problem(doc):
+    """The program a problem document describes (CONTRACT.md's fields)."""
+    lmi = doc["lmi"]
+    inertia = doc["airframe"]["inertia"]
+    lip = lmi.get("lipschitz")
+    spec = FormSpec(n=lmi.get("channels", 4), layout=lmi.get("layout", "corrected"),
+                    alpha=float(lmi.get("decay_rate", 0.0)))
+    has_attitude = lip is not None and "attitude" in lip
+    spec.form = lmi.get("form", "sound" if has_attitude else "paper")
+    spec.rate_bound = lmi.get("rate_bound", "norm")
+    if lip is not None:
+        spec.M1 = 0.0
+        spec.M2 = m2_of_rate_box(inertia, lip["rates"])
+        if spec.form == "sound":
+            spec.delta = delta_of_attitude_box(lip["attitude"])
+    else:
+        spec.M1, spec.M2 = float(lmi["M1"]), float(lmi["M2"])
+        if spec.form == "sound":
+            spec.delta = float(lmi["delta"])
+    if spec.form == "sound" and spec.layout != "corrected":
+        raise ValueError("lmi.layout: the sound form needs the corrected layout")
+    if spec.rate_bound == "polytopic":
+        if lip is None or spec.layout != "corrected" or spec.n != 4:
+            raise ValueError("lmi.rate_bound: polytopic needs lmi.lipschitz.rates, corrected layout, 4 channels")
+        spec.vertices = polytope_vertices(inertia, lip["rates"])
+    used = spec.used()
+    length = 8 if spec.form == "sound" else 6
+    eps = lmi.get("epsilon")
+    if eps is None:
+        eps = [1 if i in used else None for i in range(length)]
+    if isinstance(eps, dict):
+        eps = [eps if i in used else None for i in range(length)]
+    if len(eps) != length:
+        raise ValueError("lmi.epsilon: the %s form takes %d entries" % (spec.form, length))
+    for i, e in enumerate(eps):
+        if i not in used:
+            if e is not None:
+                raise ValueError("lmi.epsilon[%d]: must be null with the polytopic bound" % i)
+            spec.eps[i] = None
+        elif isinstance(e, dict):
+            spec.free[i], spec.eps_min[i], spec.eps_max[i] = True, float(e["min"]), float(e["max"])
+        else:
+            spec.eps[i] = float(e)
+    return spec
+
+
+def form_variable_count(spec):
+    n = spec.n
+    return 2 * len(sym_pairs(n)) + 3 * n * n + 1 + len(spec.free_indices())
+
+
+def form_unpack(spec, x, linear_part=False):
+    n = spec.n
+    k = 0
+
+    def sym():
+        nonlocal k
+        S = np.zeros((n, n))
+        for (i, j) in sym_pairs(n):
+            S[i, j] = S[j, i] = x[k]
+            k += 1
+        return S
+
+    def full():
+        nonlocal k
+        F = np.array(x[k:k + n * n], dtype=float).reshape(n, n)
+        k += n * n
+        return F
+
+    P1, P2, P3, X, Y = sym(), full(), sym(), full(), full()
+    gamma = float(x[k])
+    k += 1
+    eps = [0.0] * EPS_COUNT
+    for i in spec.used():
+        if spec.free[i]:
+            eps[i] = float(x[k])
+            k += 1
+        else:
+            eps[i] = 0.0 if linear_part else spec.eps[i]
+    return Decision(P1, P2, P3, X, Y, gamma, eps)
+
+
+def form_M(d, spec, D=None, constant=True):
+    """One M block: (31) (MODEL.md 4) with the sound blocks of 4b, the polytopic changes of
+    4c for a vertex matrix D, and the decay-rate terms of CONTRACT.md. Block numbers are those
+    of MODEL.md; absent blocks (6 and 8 with the polytopic bound, 11 and 12 without the sound
+    form) are dropped and the rest packed in order."""
+    n = spec.n
+    I = np.eye(n)
+    e1, e2, e3, e4, e5, e6, e7, e8 = d.eps
+    poly = D is not None
+    sound = spec.form == "sound"
+    a = spec.alpha
+    one = 1.0 if constant else 0.0
+    Pi11 = -(d.X + d.X.T) + d.gamma * I + 2 * a * d.P1
+    Pi22 = (d.P2 + d.P2.T) + d.gamma * I + 2 * a * d.P3
+    B12 = d.P1 - d.Y + 2 * a * d.P2
+    if not poly:
+        Pi11 = Pi11 + (e3 + e4) * spec.M1 * I
+        Pi22 = Pi22 + (e3 + e4) * spec.M2 * I
+    else:
+        B12 = B12 + d.P2 @ D
+        Pi22 = Pi22 + d.P3 @ D + (d.P3 @ D).T
+    if sound:
+        Pi22 = Pi22 + (e7 + e8) * spec.delta ** 2 * I
+    B15 = d.Y.T if spec.layout == "as-printed" else d.Y
+    upper = {(1, 1): Pi11, (1, 2): B12, (1, 3): d.X.T, (1, 4): d.P2, (1, 5): B15,
+             (2, 2): Pi22, (2, 7): d.P2.T, (2, 9): one * I, (2, 10): one * I,
+             (3, 3): -e5 * I, (4, 4): -e6 * I, (5, 5): -e6 * I, (7, 7): -e5 * I,
+             (9, 9): -e1 * I, (10, 10): -e2 * I}
+    present = [1, 2, 3, 4, 5, 7, 9, 10]
+    if not poly:
+        upper.update({(1, 6): d.P2, (2, 8): d.P3, (6, 6): -e3 * I, (8, 8): -e4 * I})
+        present += [6, 8]
+    if sound:
+        upper.update({(1, 11): d.P1, (11, 11): -e7 * I, (2, 12): d.P2.T, (12, 12): -e8 * I})
+        present += [11, 12]
+    pos = {b: k for k, b in enumerate(sorted(present))}
+    m = len(present) * n
+    M = np.zeros((m, m))
+    for (r, c), blk in upper.items():
+        R, C = pos[r] * n, pos[c] * n
+        M[R:R + n, C:C + n] = blk
+        if r != c:
+            M[C:C + n, R:R + n] = blk.T
+    return M
+
+
+def form_relaxed_blocks(d, spec, constant=True):
+    """Every block relaxed by t (feasp): the M block(s), -P, eps5 I - P1, eps6 I - P3."""
+    if spec.rate_bound == "polytopic":
+        blocks = {name: form_M(d, spec, D, constant) for name, D in spec.vertices}
+    else:
+        blocks = {"M": form_M(d, spec, None, constant)}
+    I = np.eye(spec.n)
+    blocks["P"] = -np.block([[d.P1, d.P2], [d.P2.T, d.P3]])
+    blocks["P1-eps5"] = d.eps[4] * I - d.P1
+    blocks["P3-eps6"] = d.eps[5] * I - d.P3
+    return blocks
+
+
+def form_affine(spec):
+    """F_k(x) = F_k0 + sum_i x_i F_ki for every relaxed block (each F_ki the linear part at a
+    unit vector), plus the LP rows g0 + G x' >= 0 over x' = (x, t): gamma + t >= 0 and the
+    hard eps bounds."""
+    nv = form_variable_count(spec)
+    F0 = form_relaxed_blocks(form_unpack(spec, np.zeros(nv)), spec, constant=True)
+    Fi = []
+    for v in range(nv):
+        e = np.zeros(nv)
+        e[v] = 1.0
+        Fi.append(form_relaxed_blocks(form_unpack(spec, e, linear_part=True), spec, constant=False))
+    gamma_index = 2 * len(sym_pairs(spec.n)) + 3 * spec.n * spec.n
+    lp_G, lp_h = [], []          # rows: lp_G . (x, t) >= lp_h
+    row = np.zeros(nv + 1)
+    row[gamma_index] = row[nv] = 1.0
+    lp_G.append(row)
+    lp_h.append(0.0)
+    for k, i in enumerate(spec.free_indices()):
+        lo = np.zeros(nv + 1)
+        lo[gamma_index + 1 + k] = 1.0
+        lp_G.append(lo)
+        lp_h.append(spec.eps_min[i])
+        hi = np.zeros(nv + 1)
+        hi[gamma_index + 1 + k] = -1.0
+        lp_G.append(hi)
+        lp_h.append(-spec.eps_max[i])
+    return F0, Fi, np.array(lp_G), np.array(lp_h)
+
+
+def form_check_point(spec, x):
+    """t_point = max lambda_max over the relaxed blocks (and -gamma) at x, recomputed with
+    numpy, and whether the hard eps bounds hold at x."""
+    d = form_unpack(spec, x)
+    lam = max(float(np.linalg.eigvalsh(B).max()) for B in form_relaxed_blocks(d, spec).values())
+    t_point = max(lam, -d.gamma)
+    ok = all(spec.eps_min[i] - 1e-9 <= d.eps[i] <= spec.eps_max[i] + 1e-9 for i in spec.free_indices())
+    return t_point, ok, d
+
+
+def form_solve_cvxopt(spec, ladder=FORM_TOLERANCE_LADDER, affine=None):
+    """cvxopt.solvers.sdp on the program; the first tolerance of the ladder that reports
+    'optimal' is kept (every attempt recorded)."""
+    F0, Fi, lp_G, lp_h = affine or form_affine(spec)
+    nv = len(Fi)
+    Gs, hs = [], []
+    for name in F0:
+        m = F0[name].shape[0]
+        G = np.zeros((m * m, nv + 1))
+        for v in range(nv):
+            G[:, v] = Fi[v][name].flatten(order="F")
+        G[:, nv] = -np.eye(m).flatten(order="F")
+        Gs.append(matrix(G))
+        hs.append(matrix(-F0[name]))
+    c = matrix(np.r_[np.zeros(nv), 1.0])
+    Gl, hl = matrix(-lp_G), matrix(-lp_h)
+    attempts, sol, used = [], None, None
+    start = time.perf_counter()
+    for tol in ladder:
+        opts = {"abstol": tol, "reltol": tol, "feastol": tol, "maxiters": 500, "show_progress": False}
+        try:
+            s = solvers.sdp(c, Gl=Gl, hl=hl, Gs=Gs, hs=hs, options=opts)
+        except (ArithmeticError, ValueError) as e:
+            attempts.append({"tolerance": tol, "status": "exception: %r" % e})
+            continue
+        attempts.append({"tolerance": tol, "status": s["status"], "iterations": s.get("iterations")})
+        sol, used = s, tol
+        if s["status"] == "optimal":
+            break
+    seconds = time.perf_counter() - start
+    if sol is None:
+        return {"solver": "cvxopt.solvers.sdp %s" % cvxopt.__version__, "status": "failed",
+                "attempts": attempts}
+    x = np.array(sol["x"]).ravel()[:nv]
+    t_point, ok, d = form_check_point(spec, x)
+    return {"solver": "cvxopt.solvers.sdp %s" % cvxopt.__version__, "status": sol["status"],
+            "tolerance": used, "attempts": attempts, "t_star": float(sol["primal objective"]),
+            "t_dual": float(sol["dual objective"]), "t_point": t_point, "eps_bounds_hold": ok,
+            "eps_at_solution": [d.eps[i] for i in spec.free_indices()],
+            "x_norm2": float(np.linalg.norm(x)), "seconds": seconds}
+
+
+def write_sdpa(spec, path, affine=None):
+    """The program as an SDPA-sparse file for CSDP: min c.y s.t. sum_i y_i F_i - F_0 >= 0 with
+    y = (x, t). Each relaxed block F(x) <= t I becomes t I - F_0k - sum x_i F_ki >= 0 (SDPA
+    F_i = -F_ki, F_t = I, F_0 = F_0k); the LP rows form one diagonal block."""
+    F0, Fi, lp_G, lp_h = affine or form_affine(spec)
+    nv = len(Fi)
+    names = list(F0)
+    sizes = [F0[nm].shape[0] for nm in names] + [-len(lp_h)]
+    lines = ["\"helisynth reference_lmi.py: feasp program, y = (x, t)\"", str(nv + 1), str(len(sizes)),
+             " ".join(str(s) for s in sizes), " ".join(repr(v) for v in np.r_[np.zeros(nv), 1.0])]
+
+    def emit(mat_index, block_index, A):
+        iu, ju = np.nonzero(np.triu(A))
+        for i, j in zip(iu, ju):
+            lines.append("%d %d %d %d %r" % (mat_index, block_index, i + 1, j + 1, float(A[i, j])))
+
+    for b, nm in enumerate(names, start=1):
+        emit(0, b, F0[nm])
+        for v in range(nv):
+            emit(v + 1, b, -Fi[v][nm])
+        emit(nv + 1, b, np.eye(F0[nm].shape[0]))
+    lpb = len(names) + 1
+    for r in range(len(lp_h)):
+        if lp_h[r] != 0.0:
+            lines.append("0 %d %d %d %r" % (lpb, r + 1, r + 1, float(lp_h[r])))
+        for v in np.nonzero(lp_G[r])[0]:
+            lines.append("%d %d %d %d %r" % (v + 1, lpb, r + 1, r + 1, float(lp_G[r, v])))
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    return nv
+
+
+def run_csdp(datfile, workdir):
+    """The csdp binary on an SDPA-sparse file (param.csdp in its working directory): returns
+    (return code, y from the solution file's first line or None, stdout, wall seconds)."""
+    sol = os.path.join(workdir, "csdp.sol")
+    if os.path.exists(sol):
+        os.remove(sol)
+    with open(os.path.join(workdir, "param.csdp"), "w") as fh:
+        fh.write(CSDP_PARAMS)
+    start = time.perf_counter()
+    p = subprocess.run(["csdp", datfile, sol], capture_output=True, text=True, cwd=workdir)
+    wall = time.perf_counter() - start
+    y = None
+    if os.path.exists(sol):
+        with open(sol) as fh:
+            y = [float(v) for v in fh.readline().split()]
+    return p.returncode, y, p.stdout, wall
+
+
+CSDP_CODES = {0: "success", 1: "primal infeasible", 2: "dual infeasible", 3: "partial success",
+              4: "maximum iterations", 5: "stuck at edge of primal feasibility",
+              6: "stuck at edge of dual feasibility", 7: "lack of progress", 8: "singular",
+              9: "NaN or Inf", 10: "program stopped by signal"}
+
+
+def form_solve_csdp(spec, affine=None):
+    """CSDP 6.2 (Debian coinor-csdp) on write_sdpa's file, in a temporary directory."""
+    with tempfile.TemporaryDirectory() as tmp:
+        dat = os.path.join(tmp, "p.dat-s")
+        nv = write_sdpa(spec, dat, affine)
+        code, y, out, wall = run_csdp(dat, tmp)
+    res = {"solver": "csdp 6.2.0 (%s)" % CSDP_PARAMS.strip().replace("\n", ", "),
+           "status": CSDP_CODES.get(code, "code %d" % code), "code": code, "seconds": wall}
+    m = re.search(r"Primal objective value:\s*(\S+)", out)
+    dm = re.search(r"Dual objective value:\s*(\S+)", out)
+    if m and dm:
+        # CSDP's "primal" is the max problem (tr(F0 Z)); its dual objective is c.y = t
+        res["primal_objective"], res["dual_objective"] = float(m.group(1)), float(dm.group(1))
+    if y is None:
+        return res
+    x = np.array(y[:nv])
+    t_point, ok, d = form_check_point(spec, x)
+    res.update({"t_star": float(y[nv]), "t_point": t_point, "eps_bounds_hold": ok,
+                "eps_at_solution": [d.eps[i] for i in spec.free_indices()],
+                "x_norm2": float(np.linalg.norm(x))})
+    return res
+
+
+def form_routes(spec, routes=("cvxopt", "csdp")):
+    affine = form_affine(spec)
+    out = {}
+    if "cvxopt" in routes:
+        out["cvxopt"] = form_solve_cvxopt(spec, affine=affine)
+    if "csdp" in routes:
+        out["csdp"] = form_solve_csdp(spec, affine=affine)
+    return out
+
+
+def route_t(res):
+    """(t*, t_point) of a route that reports success, else None."""
+    if res.get("status") in ("optimal", "success") and "t_star" in res:
+        return res["t_star"], res["t_point"]
+    return None
+
+
+def best_t(routes):
+    for name in ("cvxopt", "csdp"):
+        if name in routes and route_t(routes[name]):
+            return name, route_t(routes[name])
+    return None, None
+
+
+# ---- problem documents of the fixture ----------------------------------------------------
+
+PAPER_AIRFRAME = {"mass": 8, "gravity": 9.81, "inertia": [0.26, 0.35, 0.29]}
+FREE = {"min": 0.01, "max": 1000}
+
+
+def problem(name, rates=None, attitude=None, form=None, rate_bound=None, epsilon=None,
+            alpha=None, channels=None, M1=None, M2=None, delta=None, description=None):
+    lmi = {}
+    if rates is not None:
+        lmi["lipschitz"] = {"rates": list(rates)}
+        if attitude is not None:
+            lmi["lipschitz"]["attitude"] = list(attitude)
+    else:
+        lmi["M1"], lmi["M2"] = M1, M2
+        if delta is not None:
+            lmi["delta"] = delta
+    for key, val in (("form", form), ("rate_bound", rate_bound), ("epsilon", epsilon),
+                     ("decay_rate", alpha), ("channels", channels)):
+        if val is not None:
+            lmi[key] = val
+    lmi["layout"] = "corrected"
+    lmi["objective"] = "feasibility"
+    doc = {"name": name}
+    if description:
+        doc["description"] = description
+    doc["airframe"] = dict(PAPER_AIRFRAME)
+    doc["lmi"] = lmi
+    return doc
+
+
+def eps_list(form, rate_bound, fixed=(), free=FREE, value=1):
+    """eps entries: indices (1-based) in `fixed` are `value`, the others of the form free."""
+    length = 8 if form == "sound" else 6
+    out = []
+    for i in range(1, length + 1):
+        if rate_bound == "polytopic" and i in (3, 4):
+            out.append(None)
+        elif i in fixed:
+            out.append(value)
+        else:
+            out.append(dict(free))
+    return out
+
+
+WORKED_RATES = [0.2, 0.2, 0.2]
+WORKED_ATTITUDE = [0.1, 0.1]
+
+
+def polytopic_benchmark_problem():
+    return problem(
+        "polytopic-0.5", rates=[0.5, 0.5, 0.5], form="paper", rate_bound="polytopic",
+        epsilon=eps_list("paper", "polytopic", fixed=(1, 2)),
+        description=("Benchmark instance of issue 15 (no controller, no scenario: synth solves the "
+                     "LMI only): LMI (31) in the paper form (f1 = I, MODEL.md 4) with the polytopic "
+                     "rate bound of MODEL.md 4c, i.e. 64 vertex blocks of 32 x 32 (n = 4, no symmetry "
+                     "reduction), vertex matrices D_v from the paper's airframe (m = 8, "
+                     "J = diag(0.26, 0.35, 0.29)) over the uniform rate box |p|, |q|, |r| <= 0.5 rad/s; "
+                     "eps1 = eps2 = 1 fixed, eps3 and eps4 unused (null), eps5 and eps6 free in "
+                     "[0.01, 1000]; corrected layout; feasp semantics. Its t* is recorded in "
+                     "tests/data/reference_forms.json (case polytopic_benchmark_0.5), from CVXOPT "
+                     "and CSDP by scripts/reference_lmi.py."))
+
+
+def forms_cases():
+    """(name, problem document, note) of tests/data/reference_forms.json."""
+    S, P = "sound", "paper"
+    cases = []
+    worked_eps = eps_list(S, "norm", fixed=(1, 2))
+    M2w = m2_of_rate_box(PAPER_AIRFRAME["inertia"], WORKED_RATES)
+    dw = delta_of_attitude_box(WORKED_ATTITUDE)
+    cases.append(("sound_worked_example_n4", problem(
+        "sound_worked_example_n4", rates=WORKED_RATES, attitude=WORKED_ATTITUDE, form=S,
+        epsilon=worked_eps),
+        "MODEL.md 4b worked example, lipschitz rates and attitude, n = 4 full; must be -0.670445"))
+    for n in (1, 2, 4):
+        cases.append(("sound_worked_example_typed_n%d" % n, problem(
+            "sound_worked_example_typed_n%d" % n, M1=0.0, M2=M2w, delta=dw, form=S,
+            epsilon=worked_eps, channels=n),
+            "the worked example with typed-in M1 = 0, M2, delta (values from 4a/4b in full "
+            "precision) at %d channel(s): the symmetry reduction" % n))
+    for n in (1, 4):
+        cases.append(("sound_worked_example_delta0_n%d" % n, problem(
+            "sound_worked_example_delta0_n%d" % n, M1=0.0, M2=M2w, delta=0.0, form=S,
+            epsilon=worked_eps, channels=n),
+            "the worked example with delta = 0: MODEL.md 4b gives -0.940784"))
+    for n in (1, 4):
+        cases.append(("paper_worked_example_data_n%d" % n, problem(
+            "paper_worked_example_data_n%d" % n, M1=0.0, M2=M2w, form=P,
+            epsilon=eps_list(P, "norm", fixed=(1, 2)), channels=n),
+            "the paper form on the worked example's data: MODEL.md 4b gives -0.964885"))
+    # sound form, fixed eps. With eps all 1 the sound form is infeasible whatever the data: its
+    # blocks 1..10 are the paper form's with Pi22 larger by (eps7 + eps8) delta^2 I, so its t* is
+    # at least the paper form's, and the paper form is infeasible for eps all 1 (scalar
+    # argument above: 1/eps1 + 1/eps2 + (eps3 + eps4) M2 + eps6^2/eps4 >= eps5). A feasible
+    # fixed-eps instance takes other values: here the worked example's CVXOPT optimum, rounded.
+    fixed_ok = [1, 1, 365, 1000, 77, 139, 450, 300]
+    for n in (1, 4):
+        cases.append(("sound_fixed_eps_feasible_n%d" % n, problem(
+            "sound_fixed_eps_feasible_n%d" % n, M1=0.0, M2=M2w, delta=dw, form=S,
+            epsilon=fixed_ok, channels=n),
+            "sound form, worked example's data, every eps fixed (the free optimum rounded): feasible"))
+    cases.append(("sound_fixed_eps_feasible_lipschitz_n4", problem(
+        "sound_fixed_eps_feasible_lipschitz_n4", rates=WORKED_RATES, attitude=WORKED_ATTITUDE, form=S,
+        epsilon=fixed_ok), "the same from the boxes (lmi.lipschitz), n = 4"))
+    for n in (1, 4):
+        cases.append(("sound_fixed_eps_1_infeasible_n%d" % n, problem(
+            "sound_fixed_eps_1_infeasible_n%d" % n, M1=0.0, M2=0.001, delta=0.01, form=S,
+            epsilon=[1] * 8, channels=n),
+            "sound form, every eps fixed at 1 (tiny M2, delta): infeasible, as for any data"))
+    cases.append(("sound_fixed_eps_1_infeasible_lipschitz_n4", problem(
+        "sound_fixed_eps_1_infeasible_lipschitz_n4", rates=[0.05, 0.05, 0.05], attitude=[0.02, 0.02],
+        form=S, epsilon=[1] * 8), "sound form, every eps 1 (the default), small boxes: infeasible"))
+    cases.append(("sound_free_eps_infeasible_n4", problem(
+        "sound_free_eps_infeasible_n4", rates=[0.35, 0.3, 0.5], attitude=[0.1, 0.1], form=S,
+        epsilon=eps_list(S, "norm", fixed=(1, 2))),
+        "sound form, certified.json's rate box, attitude box 0.1 rad, eps3..eps8 free: infeasible"))
+    cases.append(("sound_free_eps_infeasible_n1", problem(
+        "sound_free_eps_infeasible_n1", M1=0.0, M2=m2_of_rate_box(PAPER_AIRFRAME["inertia"], [0.35, 0.3, 0.5]),
+        delta=delta_of_attitude_box([0.1, 0.1]), form=S, epsilon=eps_list(S, "norm", fixed=(1, 2)),
+        channels=1), "the same with typed-in data at n = 1"))
+    # decay rate. alpha = 0.5 is infeasible for the norm forms on any data: with P1 > eps5 I
+    # the Schur complement of block (1,1) is at least -eps5 + 2 alpha P1 > (2 alpha - 1) eps5,
+    # no better than 0; the feasible decay cases use smaller alpha.
+    for form, alpha in ((S, 0.5), (P, 0.5), (S, 0.02), (P, 0.1)):
+        for n in (1, 4):
+            kw = dict(attitude=WORKED_ATTITUDE) if form == S else {}
+            name = "%s_decay_%g_n%d" % (form, alpha, n)
+            if n == 4:
+                doc = problem(name, rates=WORKED_RATES, form=form,
+                              epsilon=eps_list(form, "norm", fixed=(1, 2)), alpha=alpha, **kw)
+            else:
+                doc = problem(name, M1=0.0, M2=M2w, delta=dw if form == S else None, form=form,
+                              epsilon=eps_list(form, "norm", fixed=(1, 2)), alpha=alpha, channels=1)
+            cases.append((name, doc, "lmi.decay_rate %g on the worked example's data" % alpha))
+    doc = problem("polytopic_paper_decay_0.1", rates=[0.5, 0.5, 0.5], form=P, rate_bound="polytopic",
+                  epsilon=eps_list(P, "polytopic", fixed=(1, 2)), alpha=0.1)
+    cases.append((doc["name"], doc, "lmi.decay_rate 0.1 with the polytopic bound (every vertex block)"))
+    # polytopic
+    for form, tag, rates, att in ((P, "feasible", [0.3, 0.3, 0.3], None),
+                                  (P, "infeasible", [1.5, 1.5, 1.5], None),
+                                  (S, "feasible", [0.2, 0.2, 0.2], WORKED_ATTITUDE),
+                                  (S, "infeasible", [0.5, 0.5, 0.5], WORKED_ATTITUDE)):
+        doc = problem("polytopic_%s_%s" % (form, tag), rates=rates, attitude=att, form=form,
+                      rate_bound="polytopic", epsilon=eps_list(form, "polytopic", fixed=(1, 2)))
+        cases.append((doc["name"], doc, "polytopic (MODEL.md 4c), %s form, uniform rate box %g%s: %s"
+                      % (form, rates[0], ", attitude box %s" % att if att else "", tag)))
+    for form, side, rates, att in NEAR_FRONTIER:
+        doc = problem("polytopic_%s_near_frontier_%s" % (form, side), rates=rates, attitude=att, form=form,
+                      rate_bound="polytopic", epsilon=eps_list(form, "polytopic", fixed=(1, 2)))
+        cases.append((doc["name"], doc, "polytopic, %s form, uniform rate box %g%s, just %s the "
+                      "frontier (`frontier rates`)" % (form, rates[0], ", attitude box %s" % att if att else "",
+                                                       side)))
+    doc = problem("polytopic_paper_fixed_eps", rates=[0.2, 0.2, 0.2], form=P, rate_bound="polytopic",
+                  epsilon=[1, 1, None, None, 1, 1])
+    cases.append((doc["name"], doc, "polytopic paper form, eps fixed at the default [1,1,null,null,1,1]"))
+    doc = polytopic_benchmark_problem()
+    bundled = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "problems",
+                           "polytopic-0.5.json")
+    with open(bundled) as fh:
+        if json.load(fh) != doc:
+            raise SystemExit("problems/polytopic-0.5.json differs from polytopic_benchmark_problem()")
+    cases.append(("polytopic_benchmark_0.5", doc, "problems/polytopic-0.5.json (issue 15's benchmark), "
+                  "which must equal this document"))
+    return cases
+
+
+# Uniform rate boxes just inside the polytopic frontier, from `frontier rates --rate-bound
+# polytopic --route csdp` (paper form: 0.9079819 feasible, 0.9079895 not; sound form with the
+# attitude box (0.1, 0.1): 0.4338806 feasible, 0.4338898 not), so that |t*| < 1e-3.
+NEAR_FRONTIER = [("paper", "inside", [0.90798] * 3, None), ("paper", "outside", [0.90799] * 3, None),
+                 ("sound", "inside", [0.43388] * 3, WORKED_ATTITUDE),
+                 ("sound", "outside", [0.43389] * 3, WORKED_ATTITUDE)]
+
+
+def write_forms(path):
+    out = {"generator": "scripts/reference_lmi.py forms",
+           "semantics": "feasp: minimise t s.t. every relaxed block (M blocks, -P, eps5 I - P1, "
+                        "eps6 I - P3, -gamma) <= t I, eps bounds hard, no radius (the tool's "
+                        "default |x|_2 <= 1e9 is inactive: x_norm2 is recorded per route); strictly "
+                        "feasible iff t_star < 0",
+           "routes": {"cvxopt": "cvxopt.solvers.sdp %s, abstol = reltol = feastol = the first of %s "
+                                "that reports 'optimal'" % (cvxopt.__version__, list(FORM_TOLERANCE_LADDER)),
+                      "csdp": "csdp 6.2.0 (coinor-csdp) on an SDPA-sparse file written by this "
+                              "script, param.csdp: %s" % CSDP_PARAMS.strip().replace("\n", ", ")},
+           "cases": []}
+    for name, doc, note in forms_cases():
+        spec = form_spec_from_problem(doc)
+        routes = form_routes(spec)
+        which, tt = best_t(routes)
+        if tt is None:
+            raise SystemExit("no route solved %s: %s" % (name, routes))
+        ts = [route_t(r)[0] for r in routes.values() if route_t(r)]
+        entry = {"name": name, "problem": doc, "t_star": tt[0], "t_point": tt[1], "t_star_route": which,
+                 "routes": routes, "routes_max_abs_difference": max(ts) - min(ts),
+                 "data": {"M1": spec.M1, "M2": spec.M2, "delta": spec.delta if spec.form == "sound" else None,
+                          "n": spec.n, "form": spec.form, "rate_bound": spec.rate_bound,
+                          "decay_rate": spec.alpha},
+                 "note": note}
+        print("%-40s t*=% .9f (%s) routes: %s  spread %.1e" % (
+            name, tt[0], which, "  ".join("%s %s % .9f %.2fs" % (k, r["status"], r.get("t_star", float("nan")),
+                                                                   r.get("seconds", 0))
+                                          for k, r in routes.items()), entry["routes_max_abs_difference"]),
+              file=sys.stderr, flush=True)
+        out["cases"].append(entry)
+    with open(path, "w") as f:
+        json.dump(out, f, indent=1)
+        f.write("\n")
+
+
+# ---- frontiers ----------------------------------------------------------------------------
+
+def frontier_bisect(make_doc, lo, hi, tol, route="cvxopt", log=True):
+    """Largest scale s in [lo, hi] with t*(make_doc(s)) < 0, by bisection on the sign of t*
+    (hi must be infeasible). Returns (s_lo, s_hi, t_lo, t_hi); s_lo = t_lo = None when even
+    lo is infeasible (no box of this shape is certifiable down to lo)."""
+    def t_of(s):
+        spec = form_spec_from_problem(make_doc(s))
+        r = form_solve_cvxopt(spec) if route == "cvxopt" else form_solve_csdp(spec)
+        if not route_t(r):
+            raise RuntimeError("%s failed at scale %r: %s" % (route, s, r.get("status")))
+        if log:
+            print("  s = %.7f  t* = % .9f (%s)" % (s, r["t_star"], route), file=sys.stderr, flush=True)
+        return r["t_star"]
+
+    t_lo, t_hi = t_of(lo), t_of(hi)
+    if t_lo >= 0:
+        return None, lo, None, t_lo  # not even the smallest scale is certifiable
+    if t_hi < 0:
+        raise RuntimeError("scale %g is still feasible (t* = %g): raise --hi" % (hi, t_hi))
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        t = t_of(mid)
+        if t < 0:
+            lo, t_lo = mid, t
+        else:
+            hi, t_hi = mid, t
+    return lo, hi, t_lo, t_hi
+
+
 def parse_list(text, conv=float):
     return [conv(v) for v in text.split(",") if v != ""]
+
+
+def frontier_command(args):
+    form = args.form or ("sound" if args.scale == "attitude" or args.attitude else "paper")
+    eps = eps_list(form, args.rate_bound, fixed=(1, 2), free={"min": 0.01, "max": args.eps_max})
+    inertia = PAPER_AIRFRAME["inertia"]
+
+    def make_doc(s):
+        if args.scale == "attitude":
+            rates, attitude = parse_list(args.rates), [s, s]
+        else:
+            rates = [s, s, s]
+            attitude = parse_list(args.attitude) if args.attitude else None
+        if args.channels is not None:  # typed-in data of the same boxes
+            return problem("frontier", M1=0.0, M2=m2_of_rate_box(inertia, rates), form=form,
+                           delta=delta_of_attitude_box(attitude) if form == "sound" else None,
+                           epsilon=eps, channels=args.channels)
+        return problem("frontier", rates=rates, attitude=attitude if form == "sound" else None,
+                       form=form, rate_bound=args.rate_bound, epsilon=eps)
+
+    lo, hi, t_lo, t_hi = frontier_bisect(make_doc, args.lo, args.hi, args.tol, args.route)
+    out = {"scale": args.scale, "form": form, "rate_bound": args.rate_bound, "eps_max": args.eps_max,
+           "route": args.route, "certifiable": lo is not None, "scale_lo": lo, "scale_hi": hi,
+           "t_lo": t_lo, "t_hi": t_hi}
+    if lo is None:
+        pass
+    elif args.scale == "attitude":
+        out.update({"rates": parse_list(args.rates), "delta_lo": delta_of_attitude_box([lo, lo]),
+                    "delta_hi": delta_of_attitude_box([hi, hi])})
+    else:
+        out.update({"M2_lo": m2_of_rate_box(inertia, [lo] * 3), "M2_hi": m2_of_rate_box(inertia, [hi] * 3)})
+    json.dump(out, sys.stdout, indent=1)
+    sys.stdout.write("\n")
+    return 0
 
 
 def main(argv):
@@ -512,10 +1242,46 @@ def main(argv):
     s.add_argument("--radius", type=float, default=None)
     t = sub.add_parser("table")
     t.add_argument("--out", default="tests/data/reference_tstar.json")
+    fo = sub.add_parser("forms", help="write tests/data/reference_forms.json")
+    fo.add_argument("--out", default="tests/data/reference_forms.json")
+    sp = sub.add_parser("solve-problem", help="solve the LMI of a problem document")
+    sp.add_argument("problem")
+    sp.add_argument("--route", choices=("cvxopt", "csdp", "both"), default="both")
+    sd = sub.add_parser("sdpa", help="write a problem document's program as SDPA-sparse")
+    sd.add_argument("problem")
+    sd.add_argument("-o", "--out", required=True)
+    fr = sub.add_parser("frontier", help="largest certifiable uniform box by bisection")
+    fr.add_argument("scale", choices=("attitude", "rates"))
+    fr.add_argument("--rates", default="0.35,0.3,0.5", help="rate box (scale attitude)")
+    fr.add_argument("--attitude", default=None, help="attitude box (scale rates; sound form)")
+    fr.add_argument("--form", choices=("paper", "sound"), default=None)
+    fr.add_argument("--rate-bound", choices=("norm", "polytopic"), default="norm")
+    fr.add_argument("--eps-max", type=float, default=1000.0)
+    fr.add_argument("--channels", type=int, default=None,
+                    help="solve at n channels with typed-in M2 (and delta), norm bound only")
+    fr.add_argument("--lo", type=float, required=True)
+    fr.add_argument("--hi", type=float, required=True)
+    fr.add_argument("--tol", type=float, default=1e-4)
+    fr.add_argument("--route", choices=("cvxopt", "csdp"), default="cvxopt")
     args = ap.parse_args(argv)
     if args.command == "table":
         write_table(args.out)
         return 0
+    if args.command == "forms":
+        write_forms(args.out)
+        return 0
+    if args.command in ("solve-problem", "sdpa"):
+        with open(args.problem) as fh:
+            spec = form_spec_from_problem(json.load(fh))
+        if args.command == "sdpa":
+            write_sdpa(spec, args.out)
+            return 0
+        routes = form_routes(spec, ("cvxopt", "csdp") if args.route == "both" else (args.route,))
+        json.dump(routes, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0 if best_t(routes)[1] else 1
+    if args.command == "frontier":
+        return frontier_command(args)
     eps = parse_list(args.eps)
     if len(eps) != 6:
         ap.error("--eps needs six values")
