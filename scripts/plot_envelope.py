@@ -85,10 +85,21 @@ def main():
     ap.add_argument("--json", help="also write the frontier results here")
     args = ap.parse_args()
 
-    with open(args.problem, encoding="utf-8") as f:
-        doc = json.load(f)
-    inertia = doc["airframe"]["inertia"]
-    box0 = doc["lmi"]["lipschitz"]["rates"]
+    try:
+        with open(args.problem, encoding="utf-8") as f:
+            doc = json.load(f)
+        inertia = doc["airframe"]["inertia"]
+        box0 = doc["lmi"]["lipschitz"]["rates"]
+    except (OSError, ValueError) as e:
+        print(f"plot_envelope.py: --problem {args.problem}: cannot read it as JSON ({e})", file=sys.stderr)
+        sys.exit(2)
+    except (KeyError, TypeError):
+        print(f"plot_envelope.py: --problem {args.problem}: needs airframe.inertia and lmi.lipschitz.rates "
+              "(the box whose envelope is mapped)", file=sys.stderr)
+        sys.exit(2)
+    if not os.access(args.binary, os.X_OK):
+        print(f"plot_envelope.py: --binary {args.binary}: not an executable (build it first)", file=sys.stderr)
+        sys.exit(2)
     key = "lmi.lipschitz.rates"
     solves = 0
     results = {"problem": args.problem, "box": box0}

@@ -194,8 +194,9 @@ def check_field(path, field, keys, records):
     if field in numeric:
         return
     if field in every:
-        raise InputError(f"{path}: --field {field}: not numeric in any record (numeric fields: "
-                         f"{', '.join(available)})")
+        empty = all(r.get(field) in (None, "") for r in records)
+        raise InputError(f"{path}: --field {field}: " + ("empty in every record" if empty else "not numeric")
+                         + f" (numeric fields: {', '.join(available)})")
     children = [k for k in every if k.startswith(field + ".")]
     if children:
         raise InputError(f"{path}: --field {field}: not a number but a group; its fields: "
@@ -220,7 +221,7 @@ def value(r, field):
     return float(v) if is_number(v) else math.nan
 
 
-def noise_floor(args, header, records, field, finite):
+def noise_floor(args, header, records, field):
     """(floor, reason): variation below the floor is solver noise, not a pattern."""
     if args.floor is not None:
         return args.floor, f"--floor {args.floor:g}"
@@ -259,7 +260,7 @@ def plot(args, header, keys, records, plt, np):
     if finite.size == 0:
         raise InputError(f"{args.sweep}: --field {field}: no record has a number for it")
     lo, hi = float(finite.min()), float(finite.max())
-    floor, reason = noise_floor(args, header, records, field, finite)
+    floor, reason = noise_floor(args, header, records, field)
     levels = levels_for(lo, hi, floor)
     constant = levels is None
     kinds = [outcome(r) for r in records]
@@ -310,6 +311,9 @@ def plot(args, header, keys, records, plt, np):
         if field == "t" and lo < -floor and hi > floor:
             frontier = ax.contour(X, Y, z, levels=[0.0], colors="white", linewidths=2)
             ax.clabel(frontier, fmt={0.0: "t* = 0"}, fontsize=8)
+        if field.startswith("replay.max_") and "ratio" in field and lo < 1.0 < hi and filled >= 4:
+            edge1 = ax.contour(X, Y, z, levels=[1.0], colors="red", linewidths=1.5, linestyles="--")
+            ax.clabel(edge1, fmt={1.0: "ratio = 1"}, fontsize=8)
         for key, text, marker, face, edge in OUTCOMES:
             pts = [(r[args.x], r[args.y]) for r, k in zip(records, kinds) if k == key]
             if pts:

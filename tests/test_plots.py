@@ -296,6 +296,12 @@ def test_plot_envelope(binary, tmp):
               "0.458 and 0.0500")
 
 
+    r = script("plot_envelope.py", "--binary", binary, "--problem", os.path.join(ROOT, "problems", "aerospace2023.json"),
+               "--out", os.path.join(tmp, "env-bad.png"))
+    check(r.returncode == 2 and "lmi.lipschitz.rates" in r.stderr and not os.path.exists(os.path.join(tmp, "env-bad.png")),
+          "plot_envelope.py on a problem without a rate box: exit 2 naming lmi.lipschitz.rates")
+
+
 def test_plot_envelope2d(tmp):
     norm = os.path.join(FIXTURES, "envelope2d_norm.jsonl")
     poly = os.path.join(FIXTURES, "envelope2d_polytopic.jsonl")
