@@ -344,6 +344,41 @@ def test_plot_envelope2d(tmp):
     check(r.returncode == 2 and "--label" in r.stderr, "plot_envelope2d.py: 1 label for 2 files: exit 2")
 
 
+def test_envelope2d_real(binary, tmp):
+    """plot_envelope2d.py on `helisynth envelope` output, when the binary has that subcommand."""
+    listed = any(line.split()[:1] == ["envelope"] for line in run([binary, "--help"]).stdout.splitlines())
+    if not listed:
+        print("SKIP plot_envelope2d.py on `helisynth envelope` output: this binary has no envelope subcommand")
+        return
+    with open(PROBLEM, encoding="utf-8") as f:
+        doc = json.load(f)
+    # The sound form (an attitude box), norm rate bound: 8 multipliers, eps7 and eps8 free.
+    doc["lmi"]["lipschitz"]["attitude"] = [0.3, 0.2]
+    doc["lmi"]["epsilon"] = doc["lmi"]["epsilon"] + [{"min": 0.01, "max": 1000}] * 2
+    problem = os.path.join(tmp, "sound.json")
+    with open(problem, "w", encoding="utf-8") as f:
+        json.dump(doc, f)
+    out = os.path.join(tmp, "envelope.jsonl")
+    r = run([binary, "envelope", problem, "--rates", "0.5:1.5:3", "-o", out])
+    if not check(r.returncode == 0, f"helisynth envelope exits 0 ({r.stderr.strip()[:300]})"):
+        return
+    with open(out, encoding="utf-8") as f:
+        records = [json.loads(x) for x in f if x.strip() and not x.startswith("#")]
+    records = sorted((x for x in records if "rates_scale" in x), key=lambda x: x["rates_scale"])
+    area, prev = 0.0, 0.0
+    for x in records:
+        area += (x["rates_scale"] - prev) * (x["attitude_scale_lo"] or 0.0)
+        prev = x["rates_scale"]
+    png, summ = os.path.join(tmp, "envelope2d-real.png"), os.path.join(tmp, "envelope2d-real.json")
+    r = script("plot_envelope2d.py", out, "--label", "norm (sound form)", "--out", png, "--summary", summ)
+    check(r.returncode == 0 and not_blank(png), f"plot_envelope2d.py on envelope output: exit 0, PNG not blank "
+          f"({r.stderr.strip()[:200]})")
+    if r.returncode == 0:
+        s = summary_of(summ)[0]
+        check(s["records"] == len(records) == 3 and abs(s["area"] - area) <= 1e-12 * max(1.0, area),
+              f"envelope: {s['records']} rate scales, area {s['area']:.6g} == {area:.6g} from the records")
+
+
 def main():
     if len(sys.argv) != 2 or not os.access(sys.argv[1], os.X_OK):
         print("usage: test_plots.py PATH/TO/helisynth", file=sys.stderr)
@@ -357,6 +392,7 @@ def main():
         test_plot_trajectory(binary, tmp)
         test_plot_envelope(binary, tmp)
         test_plot_envelope2d(tmp)
+        test_envelope2d_real(binary, tmp)
     finally:
         if failures:
             print(f"{len(failures)} FAILED; files kept in {tmp}")
