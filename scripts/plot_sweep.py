@@ -393,6 +393,11 @@ def main():
         for opt, k in (("--x", a.x), ("--y", a.y)):
             if k is not None and k not in keys:
                 raise InputError(f"{a.sweep}: {opt} {k}: the sweep does not vary it (it varies {', '.join(keys)})")
+        for opt, k in (("--x", a.x), ("--y", a.y)):
+            bad = [r.get(k) for r in records if k is not None and not is_number(r.get(k))]
+            if bad:
+                raise InputError(f"{a.sweep}: {opt} {k}: not a number in every record (e.g. {bad[0]!r}); "
+                                 "plot a numeric key")
         check_field(a.sweep, a.field, keys, records)
 
         import matplotlib

@@ -192,6 +192,13 @@ def test_plot_sweep(binary, tmp):
     r = script("plot_sweep.py", os.path.join(tmp, "absent.csv"), "--x", "k", "--out", os.path.join(tmp, "x.png"))
     check(r.returncode == 2 and "cannot read" in r.stderr, "plot_sweep.py on a missing file: exit 2")
 
+    # A key whose values are words, not numbers.
+    words = os.path.join(tmp, "words.jsonl")
+    r = run([binary, "sweep", PROBLEM, "--vary", "lmi.layout=corrected,as-printed", "-j", "2", "-o", words])
+    r = script("plot_sweep.py", words, "--x", "lmi.layout", "--out", os.path.join(tmp, "words.png"))
+    check(r.returncode == 2 and "--x lmi.layout: not a number" in r.stderr,
+          f"plot_sweep.py --x of a word-valued key: exit 2 ({r.stderr.strip()[:160]})")
+
     # k1 x k2: neither enters LMI (31), so t* is one number and its spread is solver noise.
     b_csv = os.path.join(tmp, "b.csv")
     r = run([binary, "sweep", PROBLEM, "--vary", "controller.k1=1:3:3", "--vary", "controller.k2=1:2:3",
