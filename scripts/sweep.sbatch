@@ -6,7 +6,8 @@
 #
 # HELISYNTH (environment) is the binary, default `helisynth` on PATH; scripts/sweep-slurm.sh
 # sets it and submits the array and the merge. Each task runs -j SLURM_CPUS_PER_TASK (default 1)
-# worker processes.
+# worker processes. OUTDIR, PROBLEM and SWEEP-ARGS arrive as this script's arguments (sbatch
+# passes an argument vector): no shell ever reads them.
 #SBATCH --job-name=helisynth-sweep
 #SBATCH --cpus-per-task=1
 set -euo pipefail
@@ -18,7 +19,19 @@ fi
 outdir=$1
 problem=$2
 shift 2
-task=$SLURM_ARRAY_TASK_ID
-count=${SLURM_ARRAY_TASK_COUNT:-$((SLURM_ARRAY_TASK_MAX - SLURM_ARRAY_TASK_MIN + 1))}
+# Slurm's numbers, checked as digits before any arithmetic (bash arithmetic would evaluate a
+# variable holding an expression, command substitutions included) and read as decimal.
+number() {
+  case "${!1:-}" in ''|*[!0-9]*|??????????*) echo "sweep.sbatch: $1='${!1:-}' is not a task number" >&2; exit 2 ;; esac
+  echo $((10#${!1}))
+}
+task=$(number SLURM_ARRAY_TASK_ID)
+if [ -n "${SLURM_ARRAY_TASK_COUNT:-}" ]; then
+  count=$(number SLURM_ARRAY_TASK_COUNT)
+else
+  max=$(number SLURM_ARRAY_TASK_MAX)
+  min=$(number SLURM_ARRAY_TASK_MIN)
+  count=$((max - min + 1))
+fi
 exec "${HELISYNTH:-helisynth}" sweep "$problem" --shard "$task/$count" -j "${SLURM_CPUS_PER_TASK:-1}" \
   --resume -o "$outdir/shard-$task.jsonl" "$@"

@@ -20,6 +20,11 @@ endforeach()
 add_test(NAME slurm_array_sweep
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_array_sweep.sh $<TARGET_FILE:helisynth>)
 set_tests_properties(slurm_array_sweep PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE)
+# The Slurm scripts' argument and process hygiene (issue 19 item 6): injection attempts, N,
+# OUTDIR with % and backslashes, stop with foreign pid files, a failed start (root, munge).
+add_test(NAME slurm_scripts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_scripts.sh $<TARGET_FILE:helisynth>)
+set_tests_properties(slurm_scripts PROPERTIES LABELS slurm TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The README's GNU parallel one-liners (local jobs, and the -S host-list form on ":", this host).
 add_test(NAME parallel_sweep

@@ -4,6 +4,17 @@
 # merge through scripts/sweep-slurm.sh --wait, checks that the merged file equals
 # `helisynth sweep` record by record (all but the timings), and stops the cluster on every exit
 # path. A cluster that does not come up is a failure, not a skip.
+# On the same cluster (issue 19 item 6):
+# - a sweep whose OUTDIR, PROBLEM and binary (HELISYNTH) lie in a folder named with a space, a
+#   tab, both quotes, `;` and `#` (with which the old `printf %q` command line ran a command in
+#   the merge job's /bin/sh), `$(...)`, backquotes, `$((a[$(...)]))`, Slurm's `%j %% %A %a` and
+#   a newline, with N=010: ten tasks, the merge equal to the single-process sweep, every log
+#   under its literal name in OUTDIR, nothing created elsewhere, and no marker file of the
+#   injected commands;
+# - `slurm-local.sh stop` with a stale and a foreign pid file in DIR (a harmless `sleep`'s pid,
+#   also written over slurmctld.pid) and a forged marker in another folder naming the running
+#   slurmd with a wrong start time: the sleep and the cluster survive what is not theirs; the
+#   real stop ends exactly the three recorded daemons and leaves the files it did not create.
 #
 #   bash tests/slurm_array_sweep.sh BUILD/helisynth
 set -euo pipefail
@@ -58,4 +69,66 @@ done
 
 python3 "$src/tests/same_sweep.py" 20 "$work/single.jsonl" "$work/slurm/sweep.jsonl" ||
   fail "the merged Slurm sweep differs from the single-process sweep"
+echo "slurm_array_sweep: array sweep equal to the single-process sweep at $(($(date +%s) - start)) s"
+
+# ---- a hostile folder name: nothing in it may run, N=010 is ten tasks.
+tag=PWNED-${work##*.}
+hostile="$work/h a b	c';touch $tag-0 #d\"e\$(touch $tag-1)\`touch $tag-2\`;touch $tag-3;\$((a[\$(touch $tag-4)]))%j%%%A%a
+nl"
+mkdir -p "$hostile/bin" "$work/cwd"
+cp "$bin" "$hostile/bin/helisynth"
+cp "$problem" "$hostile/problem.json"
+grid10=(--vary lmi.M1=0.05:0.5:10)
+"$bin" sweep "$problem" "${grid10[@]}" -j 1 -o "$work/single10.jsonl" || fail "the 10-point single-process sweep failed"
+status=0
+ids=$(cd "$work/cwd" && HELISYNTH="$hostile/bin/helisynth" timeout 300 bash "$src/scripts/sweep-slurm.sh" 010 \
+  "$hostile/problem.json" "$hostile/out" --wait "${grid10[@]}") || status=$?
+hits=$(find "$work" -name "$tag*"; compgen -G "/tmp/$tag*" || true; compgen -G "$HOME/$tag*" || true)
+[ -z "$hits" ] || fail "an injected command ran: $hits"
+if [ "$status" -ne 0 ]; then
+  for f in "$hostile"/out/*.out; do [ -f "$f" ] && { echo "--- $f" >&2; cat "$f" >&2; }; done
+  fail "sweep-slurm.sh with a hostile OUTDIR exited with $status"
+fi
+read -r array merge <<<"$ids"
+want=("merge-$merge.out" sweep.jsonl)
+for i in $(seq 0 9); do want+=("shard-$i.jsonl" "slurm-${array}_$i.out"); done
+got=$(cd "$hostile/out" && ls -A | sort)
+[ "$got" = "$(printf '%s\n' "${want[@]}" | sort)" ] ||
+  fail "OUTDIR holds $(echo "$got" | tr '\n' ' ') (expected ten shards, ten task logs, the merge log and sweep.jsonl)"
+[ "$(ls -A "$work/cwd")" = "" ] || fail "the jobs wrote into the submit folder: $(ls -A "$work/cwd")"
+[ "$(ls -A "$hostile" | sort | tr '\n' ' ')" = "bin out problem.json " ] ||
+  fail "files appeared beside OUTDIR: $(ls -A "$hostile" | tr '\n' ' ')"
+python3 "$src/tests/same_sweep.py" 10 "$work/single10.jsonl" "$hostile/out/sweep.jsonl" ||
+  fail "the hostile-OUTDIR Slurm sweep differs from the single-process sweep"
+echo "slurm_array_sweep: hostile OUTDIR, N=010: ten tasks, no injection at $(($(date +%s) - start)) s"
+
+# ---- stop kills only what start recorded, removes only what it created.
+sleep 300 &
+victim=$!
+trap 'kill "$victim" 2>/dev/null || true; cleanup' EXIT
+mapfile -t daemons < <(awk '$1 == "daemon" {print $2 " " $3}' "$cluster/slurm-local.marker")
+[ "${#daemons[@]}" -eq 3 ] || fail "the marker records ${#daemons[@]} daemons, expected 3"
+# A forged marker in another folder: the real slurmd's pid with a wrong start time.
+forged=$work/forged
+mkdir "$forged"
+slurmd_pid=$(awk '$1 == "daemon" && $2 == "slurmd" {print $3}' "$cluster/slurm-local.marker")
+printf 'helisynth-slurm-local 1\ncreated_dir 1\ndaemon slurmd %s 1\n' "$slurmd_pid" >"$forged/slurm-local.marker"
+bash "$src/scripts/slurm-local.sh" stop "$forged" || fail "stop of a folder with a forged marker failed"
+[ "$(cat "/proc/$slurmd_pid/comm" 2>/dev/null)" = slurmd ] || fail "a forged marker's stop killed the real slurmd"
+[ "$(sinfo -h -N -o %T | head -n 1)" = idle ] || fail "the cluster is not idle after a forged marker's stop"
+# Stale and foreign pid files in the cluster's folder.
+echo "$victim" >"$cluster/foreign.pid"
+echo "$victim" >"$cluster/slurmctld.pid"
+echo 999999999 >"$cluster/stale.pid"
+bash "$src/scripts/slurm-local.sh" stop "$cluster" || fail "slurm-local.sh stop failed"
+kill -0 "$victim" 2>/dev/null || fail "slurm-local.sh stop killed the process of a foreign pid file"
+for d in "${daemons[@]}"; do
+  read -r name pid <<<"$d"
+  st=$(cat "/proc/$pid/stat" 2>/dev/null || true)
+  st=${st##*) }
+  case "$st" in ''|Z*|X*) ;; *) fail "$name (pid $pid) still runs after stop" ;; esac
+done
+[ "$(ls -A "$cluster" | sort | tr '\n' ' ')" = "foreign.pid stale.pid " ] ||
+  fail "stop left or removed the wrong files: $(ls -A "$cluster" | tr '\n' ' ')"
+kill "$victim"
 echo "slurm_array_sweep: PASS in $(($(date +%s) - start)) s"
