@@ -1,8 +1,10 @@
 #!/usr/bin/python3
-"""Independent reference solver for LMI (31) of MODEL.md section 4 (cvxopt SDP).
+"""Independent reference solver for LMI (31) of MODEL.md section 4 and its sound, polytopic and
+decay-rate forms (4b, 4c, CONTRACT.md) (cvxopt SDP, and CSDP as a second route).
 
-Written from MODEL.md alone, sharing no code with the C++ tool, so that its t* values can be
-used as fixtures (tests/data/reference_tstar.json) for the tool's own solver.
+Written from MODEL.md and CONTRACT.md alone, sharing no code with the C++ tool, so that its t*
+values can be used as fixtures (tests/data/reference_tstar.json, tests/data/reference_forms.json)
+for the tool's own solver.
 
 Problem (feasp semantics, MODEL.md section 4):
     minimise t  subject to
@@ -58,7 +60,10 @@ reader; every fixture case carries its complete document):
   * lmi.decay_rate alpha: (1,1) += 2 alpha P1, (1,2) += 2 alpha P2, (2,2) += 2 alpha P3 of every
     M block.
   * relaxed by t: every M block, -P, eps5 I - P1, eps6 I - P3, -gamma; eps bounds hard; no
-    radius (the tool's default 1e9 is inactive: x_norm2 is recorded, always < 1e5).
+    radius. x_norm2 is recorded per route; where it exceeds 1e5 (the polytopic cases: P3's
+    altitude entry enters no vertex block, only P > 0 and P3 > eps6 I, so the solvers let it
+    grow) the case also carries radius_check, CSDP under the tool's default |x|_2 <= 1e9 (one
+    more SDP block [[R, x^T], [x, R I]] >= 0), whose t* must agree.
   Each block is assembled with numpy from the decision matrices (form_M); its affine form in
   x is read off at zero and at unit vectors (form_affine). Two routes solve the same program:
   * cvxopt: cvxopt.solvers.sdp, abstol = reltol = feastol = the first of 1e-9, 1e-8, 1e-7 that
@@ -76,7 +81,10 @@ reader; every fixture case carries its complete document):
 theta_max = s with the rate box --rates; rates: p = q = r = s, with --attitude for the sound
 form) with t* < 0, by bisection on the sign of t* between --lo and --hi to --tol, eps1 = eps2 =
 1, the others free in [0.01, --eps-max]; --route csdp for the polytopic bound (seconds per solve
-instead of tens); --channels 1 solves the typed-in data of the same boxes reduced.
+instead of tens); --channels 1 solves the typed-in data of the same boxes reduced. The
+fixture's "frontiers" are FIXTURE_FRONTIERS run this way: each records the bracket [scale_lo,
+scale_hi] (scale_lo feasible with t_lo < 0, scale_hi not, t_hi >= 0; certifiable false when even
+lo is infeasible), the route and the eps.
 
 Usage:
     reference_lmi.py solve [--n 4] [--M1 0.2] [--M2 0.3] [--layout corrected|as-printed]
@@ -612,6 +620,7 @@ class FormSpec:
     free: List[bool] = field(default_factory=lambda: [False] * EPS_COUNT)
     eps_min: List[float] = field(default_factory=lambda: [0.0] * EPS_COUNT)
     eps_max: List[float] = field(default_factory=lambda: [0.0] * EPS_COUNT)
+    radius: Optional[float] = None  # |x|_2 <= R as one more SDP block; None: no bound
 
     def used(self):
         """Indices 0..7 of the eps this form uses."""
@@ -818,6 +827,16 @@ def form_solve_cvxopt(spec, ladder=FORM_TOLERANCE_LADDER, affine=None):
         G[:, nv] = -np.eye(m).flatten(order="F")
         Gs.append(matrix(G))
         hs.append(matrix(-F0[name]))
+    if spec.radius is not None:
+        # |x|_2 <= R as [[R, x^T], [x, R I]] >= 0 (Schur: R^2 - |x|^2 >= 0)
+        m = nv + 1
+        G = np.zeros((m * m, nv + 1))
+        for v in range(nv):
+            E = np.zeros((m, m))
+            E[0, v + 1] = E[v + 1, 0] = -1.0
+            G[:, v] = E.flatten(order="F")
+        Gs.append(matrix(G))
+        hs.append(matrix(spec.radius * np.eye(m)))
     c = matrix(np.r_[np.zeros(nv), 1.0])
     Gl, hl = matrix(-lp_G), matrix(-lp_h)
     attempts, sol, used = [], None, None
@@ -853,7 +872,7 @@ def write_sdpa(spec, path, affine=None):
     F0, Fi, lp_G, lp_h = affine or form_affine(spec)
     nv = len(Fi)
     names = list(F0)
-    sizes = [F0[nm].shape[0] for nm in names] + [-len(lp_h)]
+    sizes = [F0[nm].shape[0] for nm in names] + ([nv + 1] if spec.radius is not None else []) + [-len(lp_h)]
     lines = ["\"helisynth reference_lmi.py: feasp program, y = (x, t)\"", str(nv + 1), str(len(sizes)),
              " ".join(str(s) for s in sizes), " ".join(repr(v) for v in np.r_[np.zeros(nv), 1.0])]
 
@@ -868,6 +887,12 @@ def write_sdpa(spec, path, affine=None):
             emit(v + 1, b, -Fi[v][nm])
         emit(nv + 1, b, np.eye(F0[nm].shape[0]))
     lpb = len(names) + 1
+    if spec.radius is not None:  # [[R, x^T], [x, R I]] >= 0: F_0 = -R I, F_i = E_0i + E_i0
+        for i in range(nv + 1):
+            lines.append("0 %d %d %d %r" % (lpb, i + 1, i + 1, -float(spec.radius)))
+        for v in range(nv):
+            lines.append("%d %d 1 %d 1.0" % (v + 1, lpb, v + 2))
+        lpb += 1
     for r in range(len(lp_h)):
         if lp_h[r] != 0.0:
             lines.append("0 %d %d %d %r" % (lpb, r + 1, r + 1, float(lp_h[r])))
@@ -1142,18 +1167,36 @@ def write_forms(path):
         if tt is None:
             raise SystemExit("no route solved %s: %s" % (name, routes))
         ts = [route_t(r)[0] for r in routes.values() if route_t(r)]
+        radius_check = None
+        if max(r.get("x_norm2", 0.0) for r in routes.values()) > 1e5:
+            # Large |x| (e.g. P3's altitude entry, which no polytopic M block contains): solve
+            # again under the tool's default radius |x|_2 <= 1e9 (CSDP) to show t* is unchanged.
+            spec_r = form_spec_from_problem(doc)
+            spec_r.radius = 1e9
+            rr = form_solve_csdp(spec_r)
+            radius_check = {"radius": 1e9, "route": "csdp", "status": rr["status"],
+                            "t_star": rr.get("t_star"), "x_norm2": rr.get("x_norm2"),
+                            "abs_difference": abs(rr["t_star"] - tt[0]) if "t_star" in rr else None}
         entry = {"name": name, "problem": doc, "t_star": tt[0], "t_point": tt[1], "t_star_route": which,
                  "routes": routes, "routes_max_abs_difference": max(ts) - min(ts),
                  "data": {"M1": spec.M1, "M2": spec.M2, "delta": spec.delta if spec.form == "sound" else None,
                           "n": spec.n, "form": spec.form, "rate_bound": spec.rate_bound,
                           "decay_rate": spec.alpha},
                  "note": note}
+        if radius_check:
+            entry["radius_check"] = radius_check
         print("%-40s t*=% .9f (%s) routes: %s  spread %.1e" % (
             name, tt[0], which, "  ".join("%s %s % .9f %.2fs" % (k, r["status"], r.get("t_star", float("nan")),
                                                                    r.get("seconds", 0))
                                           for k, r in routes.items()), entry["routes_max_abs_difference"]),
               file=sys.stderr, flush=True)
         out["cases"].append(entry)
+    out["frontiers"] = []
+    for kw in FIXTURE_FRONTIERS:
+        fr = frontier_run(log=False, **kw)
+        print("frontier %s %s %s eps_max %s: %s .. %s" % (fr["scale"], fr["form"], fr["rate_bound"],
+              kw.get("eps_max", 1000.0), fr["scale_lo"], fr["scale_hi"]), file=sys.stderr, flush=True)
+        out["frontiers"].append(fr)
     with open(path, "w") as f:
         json.dump(out, f, indent=1)
         f.write("\n")
@@ -1193,35 +1236,63 @@ def parse_list(text, conv=float):
     return [conv(v) for v in text.split(",") if v != ""]
 
 
-def frontier_command(args):
-    form = args.form or ("sound" if args.scale == "attitude" or args.attitude else "paper")
-    eps = eps_list(form, args.rate_bound, fixed=(1, 2), free={"min": 0.01, "max": args.eps_max})
+def frontier_run(scale, lo, hi, tol, rates=None, attitude=None, form=None, rate_bound="norm",
+                 eps_max=1000.0, channels=None, route="cvxopt", log=True):
+    """The largest uniform attitude box (scale 'attitude', rate box `rates`) or rate box (scale
+    'rates', attitude box `attitude` for the sound form) with t* < 0; eps1 = eps2 = 1, the
+    others free in [0.01, eps_max]. channels: typed-in data of the same boxes at n channels."""
+    form = form or ("sound" if scale == "attitude" or attitude else "paper")
+    eps = eps_list(form, rate_bound, fixed=(1, 2), free={"min": 0.01, "max": eps_max})
     inertia = PAPER_AIRFRAME["inertia"]
 
     def make_doc(s):
-        if args.scale == "attitude":
-            rates, attitude = parse_list(args.rates), [s, s]
-        else:
-            rates = [s, s, s]
-            attitude = parse_list(args.attitude) if args.attitude else None
-        if args.channels is not None:  # typed-in data of the same boxes
-            return problem("frontier", M1=0.0, M2=m2_of_rate_box(inertia, rates), form=form,
-                           delta=delta_of_attitude_box(attitude) if form == "sound" else None,
-                           epsilon=eps, channels=args.channels)
-        return problem("frontier", rates=rates, attitude=attitude if form == "sound" else None,
-                       form=form, rate_bound=args.rate_bound, epsilon=eps)
+        r, a = (rates, [s, s]) if scale == "attitude" else ([s, s, s], attitude)
+        if channels is not None:
+            return problem("frontier", M1=0.0, M2=m2_of_rate_box(inertia, r), form=form,
+                           delta=delta_of_attitude_box(a) if form == "sound" else None,
+                           epsilon=eps, channels=channels)
+        return problem("frontier", rates=r, attitude=a if form == "sound" else None, form=form,
+                       rate_bound=rate_bound, epsilon=eps)
 
-    lo, hi, t_lo, t_hi = frontier_bisect(make_doc, args.lo, args.hi, args.tol, args.route)
-    out = {"scale": args.scale, "form": form, "rate_bound": args.rate_bound, "eps_max": args.eps_max,
-           "route": args.route, "certifiable": lo is not None, "scale_lo": lo, "scale_hi": hi,
-           "t_lo": t_lo, "t_hi": t_hi}
-    if lo is None:
-        pass
-    elif args.scale == "attitude":
-        out.update({"rates": parse_list(args.rates), "delta_lo": delta_of_attitude_box([lo, lo]),
-                    "delta_hi": delta_of_attitude_box([hi, hi])})
+    s_lo, s_hi, t_lo, t_hi = frontier_bisect(make_doc, lo, hi, tol, route, log)
+    out = {"scale": scale, "form": form, "rate_bound": rate_bound, "eps": eps, "route": route,
+           "channels": channels if channels is not None else 4, "tolerance": tol,
+           "certifiable": s_lo is not None, "scale_lo": s_lo, "scale_hi": s_hi, "t_lo": t_lo, "t_hi": t_hi}
+    if scale == "attitude":
+        out["rates"] = rates
+        if s_lo is not None:
+            out.update({"delta_lo": delta_of_attitude_box([s_lo, s_lo]),
+                        "delta_hi": delta_of_attitude_box([s_hi, s_hi])})
     else:
-        out.update({"M2_lo": m2_of_rate_box(inertia, [lo] * 3), "M2_hi": m2_of_rate_box(inertia, [hi] * 3)})
+        out["attitude"] = attitude if form == "sound" else None
+        if s_lo is not None:
+            out.update({"M2_lo": m2_of_rate_box(inertia, [s_lo] * 3), "M2_hi": m2_of_rate_box(inertia, [s_hi] * 3)})
+    return out
+
+
+CERTIFIED_RATES = [0.35, 0.3, 0.5]
+
+# (arguments of frontier_run) of the fixture's "frontiers": issue 14's attitude envelope of
+# problems/certified.json's rate box, issue 15's rate envelope norm vs polytopic.
+FIXTURE_FRONTIERS = [
+    dict(scale="attitude", rates=CERTIFIED_RATES, lo=0.001, hi=0.2, tol=1e-6),
+    dict(scale="attitude", rates=CERTIFIED_RATES, lo=0.001, hi=0.2, tol=1e-6, eps_max=100.0),
+    dict(scale="attitude", rates=CERTIFIED_RATES, lo=0.001, hi=0.3, tol=1e-5, rate_bound="polytopic", route="csdp"),
+    dict(scale="attitude", rates=CERTIFIED_RATES, lo=0.001, hi=0.3, tol=1e-5, rate_bound="polytopic", route="csdp",
+         eps_max=100.0),
+    dict(scale="rates", form="paper", lo=0.3, hi=0.6, tol=1e-6),
+    dict(scale="rates", form="paper", lo=0.5, hi=1.5, tol=1e-5, rate_bound="polytopic", route="csdp"),
+    dict(scale="rates", form="sound", attitude=WORKED_ATTITUDE, lo=0.01, hi=0.5, tol=1e-6),
+    dict(scale="rates", form="sound", attitude=WORKED_ATTITUDE, lo=0.2, hi=0.5, tol=1e-5, rate_bound="polytopic",
+         route="csdp"),
+]
+
+
+def frontier_command(args):
+    out = frontier_run(args.scale, args.lo, args.hi, args.tol, rates=parse_list(args.rates),
+                       attitude=parse_list(args.attitude) if args.attitude else None, form=args.form,
+                       rate_bound=args.rate_bound, eps_max=args.eps_max, channels=args.channels,
+                       route=args.route)
     json.dump(out, sys.stdout, indent=1)
     sys.stdout.write("\n")
     return 0
