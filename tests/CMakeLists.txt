@@ -36,3 +36,9 @@ set_tests_properties(parallel_sweep PROPERTIES TIMEOUT 600)
 add_test(NAME plots
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py $<TARGET_FILE:helisynth>)
 set_tests_properties(plots PROPERTIES TIMEOUT 600)
+
+# Every shell block of README.md and docs/GUIDE.md run against the binary, its transcript checked
+# (issue 17 "What must be shown"); blocks that cannot run here are listed in the test (bash -n).
+add_test(NAME docs
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:helisynth>)
+set_tests_properties(docs PROPERTIES TIMEOUT 600)
