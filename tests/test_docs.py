@@ -25,9 +25,9 @@ run of blanks):
 - every other character must be equal, and no output line may be left unmatched.
 
 Each document runs in its own temporary folder, in document order (a block may use what an
-earlier one wrote), holding copies of problems/, schemas/, scripts/, tests/data/, tests/same_sweep.py and
-docs/sweep/*.json (so nothing is written into the repository), with `helisynth` on PATH and
-`build/helisynth` both resolving to the binary under test.
+earlier one wrote), holding copies of problems/, schemas/, scripts/, tests/data/,
+tests/same_sweep.py and docs/sweep/*.json (so nothing is written into the repository), with
+`helisynth` on PATH and `build/helisynth` both resolving to the binary under test.
 """
 import json
 import os
