@@ -1095,9 +1095,10 @@ def forms_cases():
         "sound_free_eps_infeasible_n1", M1=0.0, M2=m2_of_rate_box(PAPER_AIRFRAME["inertia"], [0.35, 0.3, 0.5]),
         delta=delta_of_attitude_box([0.1, 0.1]), form=S, epsilon=eps_list(S, "norm", fixed=(1, 2)),
         channels=1), "the same with typed-in data at n = 1"))
-    # decay rate. alpha = 0.5 is infeasible for the norm forms on any data: with P1 > eps5 I
-    # the Schur complement of block (1,1) is at least -eps5 + 2 alpha P1 > (2 alpha - 1) eps5,
-    # no better than 0; the feasible decay cases use smaller alpha.
+    # decay rate. alpha >= 1/2 is infeasible in every form on any data: -sym(X) + X^T X/eps5
+    # >= -eps5 I (block (1,3) against -eps5 I), so with P1 > eps5 I and gamma > 0 the Schur
+    # complement of block (1,1) exceeds (2 alpha - 1) eps5 I >= 0; the feasible decay cases
+    # use smaller alpha.
     for form, alpha in ((S, 0.5), (P, 0.5), (S, 0.02), (P, 0.1)):
         for n in (1, 4):
             kw = dict(attitude=WORKED_ATTITUDE) if form == S else {}
