@@ -57,6 +57,22 @@ LmiParams printed_params(int n) {
   return p;
 }
 
+// MODEL.md 4b's worked example (M1 = 0, rate box 0.2 rad/s, attitude box (0.1, 0.1) rad,
+// eps1 = eps2 = 1, the rest free in [0.01, 1000]) in the sound form, and the paper form on the
+// same data: issue 14's target is the sound form within 1.5x of the paper form.
+LmiParams worked_example_params(int n, LmiForm form) {
+  LmiParams p;
+  p.M1 = 0.0;
+  p.M2 = 0.009519262;
+  p.delta = 0.1430098;
+  p.form = form;
+  p.channels = n;
+  for (int i = 2; i < kMaxEpsilon; ++i) p.epsilon[static_cast<std::size_t>(i)] = EpsilonSpec{true, 1.0, 0.01, 1000.0};
+  return p;
+}
+LmiParams sound_params(int n) { return worked_example_params(n, LmiForm::Sound); }
+LmiParams paper_same_data_params(int n) { return worked_example_params(n, LmiForm::Paper); }
+
 template <LmiParams (*Make)(int), bool kReduce>
 void BM_Solve(benchmark::State& state) {
   const Lmi lmi = build_lmi(Make(static_cast<int>(state.range(0))));
@@ -73,6 +89,8 @@ void BM_Solve(benchmark::State& state) {
 // with cvxopt for its warm-solve columns.
 BENCHMARK_TEMPLATE(BM_Solve, printed_params, true)->Name("BM_PrintedReduced")->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, printed_params, false)->Name("BM_PrintedFull")->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(8)->Arg(12)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, sound_params, true)->Name("BM_SoundReduced")->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Solve, paper_same_data_params, true)->Name("BM_PaperSameDataReduced")->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, true)->Name("BM_FeasibleReduced")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BM_Solve, feasible_params, false)->Name("BM_FeasibleFull")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
 // n = 32 (4135 variables, a 4135 x 4135 dense Newton system) takes about a minute: one

@@ -40,7 +40,38 @@ Eigen::MatrixXd square_at(const json& j, const std::string& pointer, Eigen::Inde
   return M;
 }
 
+// Version 2's lmi_data.form, delta and attitude (all three required there); a version-1
+// certificate is the paper form and has none of them.
+void read_form_data(const json& j, Certificate& c) {
+  const json& d = j.at("lmi_data");
+  const bool has_any = d.contains("form") || d.contains("delta") || d.contains("attitude");
+  if (c.format_version < 2) {
+    if (has_any) throw InputError("/lmi_data", "form, delta and attitude are version-2 fields, the certificate says version 1");
+    return;
+  }
+  for (const char* key : {"form", "delta", "attitude"}) {
+    if (!d.contains(key)) throw InputError("/lmi_data", std::string("missing required key \"") + key + "\" (version 2)");
+  }
+  c.lmi_data.form = enum_at<LmiForm>(d.at("form"), "/lmi_data/form");
+  if (!d.at("delta").is_null()) c.lmi_data.delta = read_at<double>(j, "/lmi_data/delta");
+  if (!d.at("attitude").is_null()) c.lmi_data.attitude = read_at<Eigen::Vector2d>(j, "/lmi_data/attitude");
+  if ((c.lmi_data.form == LmiForm::Sound) == d.at("delta").is_null()) {
+    throw InputError("/lmi_data/delta", "must be a number for the sound form and null for the paper form");
+  }
+}
+
 }  // namespace
+
+LmiData lmi_data_of(const LmiParams& params) {
+  LmiData d;
+  d.form = params.form;
+  d.M1 = params.M1;
+  d.M2 = params.M2;
+  d.delta = params.form == LmiForm::Sound ? params.delta : 0.0;
+  d.rates = params.rate_box;
+  d.attitude = params.attitude_box;
+  return d;
+}
 
 Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective objective, const SolveResult& res,
                              bool replay, const SimulationSettings& replay_settings) {
@@ -53,12 +84,13 @@ Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective o
   cert.t = res.t;
   cert.t_lower = res.t_lower;
   cert.decision = unpack(lmi, res.x);
+  cert.epsilon_count = epsilon_count(lmi.params);
   if (res.status == SolveStatus::Feasible) cert.gains = extract_gains(cert.decision);
   for (const auto& b : lmi.blocks) cert.block_names.push_back(b.name);
   cert.lambda_max = res.lambda_max;
   cert.solver = res.info;
   cert.dual = res.dual;
-  cert.lmi_data = {problem.lmi.M1, problem.lmi.M2, problem.lmi.rate_box};
+  cert.lmi_data = lmi_data_of(problem.lmi);
   if (replay && res.status == SolveStatus::Feasible && problem.scenario && problem.controller) {
     cert.replay = helisynth::replay(problem, cert, replay_settings);
   }
@@ -78,7 +110,8 @@ json to_json(const Certificate& c) {
   j["t_lower"] = c.t_lower;
   j["variables"] = {{"P1", c.decision.P1}, {"P2", c.decision.P2}, {"P3", c.decision.P3},
                     {"X", c.decision.X},   {"Y", c.decision.Y},   {"gamma", c.decision.gamma},
-                    {"epsilon", c.decision.epsilon}};
+                    {"epsilon", std::vector<double>(c.decision.epsilon.begin(),
+                                                    c.decision.epsilon.begin() + c.epsilon_count)}};
   // Gains exist only for a feasible point (Theorem 1 needs it).
   j["gains"] = c.status == SolveStatus::Feasible ? json{{"L1", c.gains.L1}, {"L2", c.gains.L2}} : json(nullptr);
   json blocks = json::array();
@@ -106,6 +139,12 @@ json to_json(const Certificate& c) {
   j["lmi_data"] = {{"M1", c.lmi_data.M1},
                    {"M2", c.lmi_data.M2},
                    {"rates", c.lmi_data.rates ? json(*c.lmi_data.rates) : json(nullptr)}};
+  if (c.format_version >= 2) {
+    const bool sound = c.lmi_data.form == LmiForm::Sound;
+    j["lmi_data"]["form"] = c.lmi_data.form;
+    j["lmi_data"]["delta"] = sound ? json(c.lmi_data.delta) : json(nullptr);
+    j["lmi_data"]["attitude"] = c.lmi_data.attitude ? json(*c.lmi_data.attitude) : json(nullptr);
+  }
   j["replay"] = c.replay ? to_json(*c.replay) : json(nullptr);
   return j;
 }
@@ -118,10 +157,11 @@ Certificate certificate_from_json(const json& j) {
   if (format == j.end() || *format != "helisynth-certificate")
     throw InputError("/format", "not a helisynth certificate (expected \"helisynth-certificate\")");
   const auto version = j.find("format_version");
-  if (version != j.end() && *version != kCertificateFormatVersion)
+  if (version != j.end() && *version != 1 && *version != kCertificateFormatVersion)
     throw InputError("/format_version", "unsupported format version " +
                                             version->dump(-1, ' ', false, json::error_handler_t::replace) +
-                                            " (this helisynth reads " + std::to_string(kCertificateFormatVersion) + ")");
+                                            " (this helisynth reads 1 and " +
+                                            std::to_string(kCertificateFormatVersion) + ")");
   detail::require_schema(schemas::kCertificate, j, "schemas/certificate.schema.json");
   // From here on every key the schema requires is present with its type; what remains to
   // check is what a schema cannot say (matching sizes, finite numbers).
@@ -143,8 +183,10 @@ Certificate certificate_from_json(const json& j) {
   c.decision.X = square_at(j, "/variables/X", n);
   c.decision.Y = square_at(j, "/variables/Y", n);
   c.decision.gamma = read_at<double>(j, "/variables/gamma");
-  for (std::size_t i = 0; i < 6; ++i)
+  const std::size_t eps_count = j.at("variables").at("epsilon").size();  // 6 to 8 (schema)
+  for (std::size_t i = 0; i < eps_count; ++i)
     c.decision.epsilon[i] = read_at<double>(j, "/variables/epsilon/" + std::to_string(i));
+  c.epsilon_count = static_cast<int>(eps_count);
 
   if (!j.at("gains").is_null()) {
     c.gains.L1 = square_at(j, "/gains/L1", n);
@@ -183,6 +225,7 @@ Certificate certificate_from_json(const json& j) {
   if (!j.at("lmi_data").at("rates").is_null()) {
     c.lmi_data.rates = read_at<Eigen::Vector3d>(j, "/lmi_data/rates");
   }
+  read_form_data(j, c);
   if (!j.at("replay").is_null()) {
     try {
       c.replay = summary_from_json(j.at("replay"));

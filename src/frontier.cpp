@@ -2,6 +2,7 @@
 #include "helisynth/frontier.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "format.hpp"
@@ -15,6 +16,14 @@ namespace {
 
 using nlohmann::json;
 
+bool outside_attitude_domain(const json& doc) {
+  const json::json_pointer at("/lmi/lipschitz/attitude");
+  if (!doc.contains(at) || !doc.at(at).is_array()) return false;
+  for (const json& v : doc.at(at))
+    if (v.is_number() && !(v.get<double>() < 1.57079632679489661923)) return true;
+  return false;
+}
+
 struct Ray {
   const json& doc;
   const std::vector<std::string>& keys;
@@ -22,7 +31,17 @@ struct Ray {
   FrontierResult& result;
 
   FrontierProbe probe(double scale) const {
-    const Problem problem = problem_from_json(scaled_problem(doc, keys, scale));
+    const json scaled = scaled_problem(doc, keys, scale);
+    if (outside_attitude_domain(scaled)) {
+      // An attitude box reaching pi/2 has no delta (H(Omega) is unbounded there): nothing of
+      // that shape is certifiable, which the ray counts like an undecided solve.
+      FrontierProbe p{scale, SolveStatus::Inaccurate, std::numeric_limits<double>::infinity(), 0.0};
+      ++result.solves;
+      ++result.inaccurate;
+      result.probes.push_back(p);
+      return p;
+    }
+    const Problem problem = problem_from_json(scaled);
     SynthesisOptions options;
     options.objective = Objective::Feasibility;  // the sign of t* is all the frontier needs
     options.solver = settings.solver;

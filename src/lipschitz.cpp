@@ -31,10 +31,11 @@ struct VertexBound {
   double nominal = 0.0;  // sigma_max(D_float)^2
 };
 
-// One vertex. D_float differs from the exact D entrywise by at most 3.0001 u |D_float| + eta:
-// each entry is a (x - y) / z times a rate, three roundings, each relative u (or absolute
-// eta/2 in the subnormal range).
-VertexBound vertex_bound(const Eigen::Matrix3d& D) {
+// An upper bound on sigma_max(D_exact)^2 for a D_exact that differs from the floating-point D
+// entrywise by at most entry_rel |D| + eta (entry_rel = 0: D itself, or any matrix that D
+// bounds entrywise from above when both are non-negative, since the spectral norm is monotone
+// on non-negative matrices).
+VertexBound sigma_max_squared_bound(const Eigen::Matrix3d& D, double entry_rel) {
   VertexBound v;
   if (D.isZero(0.0)) return v;  // a_k computed as exactly 0 only when J's entries are equal
   const Eigen::Matrix3d G = D.transpose() * D;
@@ -54,18 +55,64 @@ VertexBound vertex_bound(const Eigen::Matrix3d& D) {
     const DefinitenessProof proof = prove_positive_definite(A, error);
     if (!proof.proven) continue;
     // sigma_max(D_float) <= sqrt(c); the exact matrix adds at most |D_exact - D_float|_F.
-    const double entry_rel = 3.0001 * kU;
     const double fro_up = mul_up(sqrt_up(fro_sq), 1 + 8 * kU);
     const double perturbation = add_up(mul_up(fro_up, entry_rel), 3 * kEta);
     const double sigma_up = add_up(sqrt_up(c), perturbation);
     v.bound = mul_up(sigma_up, sigma_up);
     return v;
   }
-  throw std::runtime_error("lipschitz_M2: could not bound sigma_max(D)^2 near " +
+  throw std::runtime_error("could not bound sigma_max^2 near " +
                            detail::sci6(lambda));
 }
 
+// One vertex of the rate box. D_float differs from the exact D entrywise by at most
+// 3.0001 u |D_float| + eta: each entry is a (x - y) / z times a rate, three roundings, each
+// relative u (or absolute eta/2 in the subnormal range).
+VertexBound vertex_bound(const Eigen::Matrix3d& D) { return sigma_max_squared_bound(D, 3.0001 * kU); }
+
+// glibc documents sin, cos and tan on x86_64 as accurate to within 1 ulp (2u relative) of the
+// exact value; these bounds allow four times that (8u relative), then round outward.
+double libm_up(double v) { return up(std::fabs(v) * (1 + 8 * kU) + kEta); }
+double libm_down(double v) { return std::nextafter(std::fabs(v) * (1 - 8 * kU), 0.0); }
+
 }  // namespace
+
+Eigen::Matrix3d kinematics_deviation(double phi, double theta) {
+  const double sp = std::sin(phi), cp = std::cos(phi), ct = std::cos(theta), tt = std::tan(theta);
+  Eigen::Matrix3d D;
+  D << 0.0, sp * tt, cp * tt,  //
+      0.0, cp - 1.0, -sp,       //
+      0.0, sp / ct, cp / ct - 1.0;
+  return D;
+}
+
+AttitudeBound attitude_delta(const Eigen::Vector2d& attitude) {
+  constexpr double kHalfPi = 1.57079632679489661923;
+  for (int i = 0; i < 2; ++i) {
+    if (!(std::isfinite(attitude(i)) && attitude(i) > 0.0 && attitude(i) < kHalfPi)) {
+      throw InputError("/lmi/lipschitz/attitude/" + std::to_string(i),
+                       "must be a number in (0, pi/2), got " + detail::num6(attitude(i)));
+    }
+  }
+  const double phi = attitude(0), theta = attitude(1);
+  // Upper bounds of the entries of U (MODEL.md 4b). 1 - cos x = 2 sin^2(x/2) avoids the
+  // cancellation of 1 - cos x (x/2 is exact); 1/cos(theta) - 1 = 2 sin^2(theta/2) / cos(theta).
+  const double s_phi = libm_up(std::sin(phi));
+  const double t_theta = libm_up(std::tan(theta));
+  const double c_theta_low = libm_down(std::cos(theta));
+  const double half_phi = libm_up(std::sin(phi / 2));
+  const double half_theta = libm_up(std::sin(theta / 2));
+  const double one_minus_cphi = mul_up(2.0, mul_up(half_phi, half_phi));
+  const double sec_minus_one = up(mul_up(2.0, mul_up(half_theta, half_theta)) / c_theta_low);
+  AttitudeBound out;
+  out.U << 0.0, mul_up(s_phi, t_theta), t_theta,  //
+      0.0, one_minus_cphi, s_phi,                  //
+      0.0, up(s_phi / c_theta_low), std::max(one_minus_cphi, sec_minus_one);
+  const VertexBound v = sigma_max_squared_bound(out.U, 0.0);
+  out.delta = sqrt_up(v.bound);
+  out.delta_nominal = std::sqrt(v.nominal);
+  return out;
+}
 
 Eigen::Matrix3d rate_jacobian(const Eigen::Vector3d& inertia, const Eigen::Vector3d& w) {
   const double a1 = (inertia(1) - inertia(2)) / inertia(0);

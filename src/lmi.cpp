@@ -100,12 +100,32 @@ void compress(AffineBlock& b) {
   for (auto& F : b.F) F = canonical_entries(std::move(F));
 }
 
-// Block (row, col) of the 10 x 10 layout, 1-based as in MODEL.md.
+// Block (row, col) of the 10 x 10 (12 x 12) layout, 1-based as in MODEL.md.
 constexpr int B(int k) { return k - 1; }
+
+// The sound form's additions (MODEL.md 4b): the Young bounds of 2 x1til^T P1 Delta x2til and
+// 2 x2til^T P2^T Delta x2til.
+void add_attitude_blocks(BlockWriter& w, const LmiParams& p, const VariableLayout& L) {
+  const double delta_sq = p.delta * p.delta;
+  w.eps_identity(L, p, 6, B(2), delta_sq);  // Pi22 += (eps7 + eps8) delta^2 I
+  w.eps_identity(L, p, 7, B(2), delta_sq);
+  w.symmetric(L.P1, B(1), B(11), 1.0);       // (1,11) P1
+  w.full(L.P2, B(2), B(12), 1.0, true);      // (2,12) P2^T
+  w.eps_identity(L, p, 6, B(11), -1.0);      // (11,11) -eps7 I
+  w.eps_identity(L, p, 7, B(12), -1.0);      // (12,12) -eps8 I
+}
+
+// lmi.decay_rate: 2 alpha P added to the quadratic form of V3' (its blocks (1,1), (1,2), (2,2)).
+void add_decay_terms(BlockWriter& w, const LmiParams& p, const VariableLayout& L) {
+  const double two_alpha = 2.0 * p.decay_rate;
+  w.symmetric(L.P1, B(1), B(1), two_alpha);
+  w.full(L.P2, B(1), B(2), two_alpha, false);
+  w.symmetric(L.P3, B(2), B(2), two_alpha);
+}
 
 AffineBlock build_M(const LmiParams& p, const VariableLayout& L) {
   const int n = L.n;
-  AffineBlock blk = make_block("M", 10 * n, true, L.count);
+  AffineBlock blk = make_block("M", m_block_count(p) * n, true, L.count);
   BlockWriter w(blk, n);
   // (1,1) Pi11 = -sym(X) + (eps3 + eps4) M1 I + gamma I
   w.full_sym(L.X, B(1), -1.0);
@@ -136,6 +156,8 @@ AffineBlock build_M(const LmiParams& p, const VariableLayout& L) {
   // (8,8) -eps4, (9,9) -eps1, (10,10) -eps2.
   const int diag_eps[8][2] = {{3, 5}, {4, 6}, {5, 6}, {6, 3}, {7, 5}, {8, 4}, {9, 1}, {10, 2}};
   for (const auto& d : diag_eps) w.eps_identity(L, p, d[1] - 1, B(d[0]), -1.0);
+  if (p.form == LmiForm::Sound) add_attitude_blocks(w, p, L);
+  if (p.decay_rate != 0.0) add_decay_terms(w, p, L);
   compress(blk);
   return blk;
 }
@@ -155,6 +177,8 @@ Eigen::MatrixXd AffineBlock::evaluate(const Eigen::VectorXd& x) const {
   evaluate_into(x, S);
   return S;
 }
+
+int m_block_count(const LmiParams& params) { return params.form == LmiForm::Sound ? 12 : 10; }
 
 int Lmi::total_size() const {
   int m = 0;
@@ -188,7 +212,7 @@ VariableLayout make_layout(const LmiParams& params) {
   add_full("X");
   add_full("Y");
   L.names.push_back("gamma");
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < epsilon_count(params); ++i) {
     if (params.epsilon[static_cast<std::size_t>(i)].free) {
       L.eps[static_cast<std::size_t>(i)] = L.count++;
       L.names.push_back("eps" + std::to_string(i + 1));
@@ -235,7 +259,7 @@ Lmi build_lmi(const LmiParams& params) {
   }
 
   // Hard bounds of free multipliers: min - eps <= 0 and eps - max <= 0, never relaxed by t.
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < kMaxEpsilon; ++i) {
     const int var = L.eps[static_cast<std::size_t>(i)];
     if (var < 0) continue;
     const EpsilonSpec& e = params.epsilon[static_cast<std::size_t>(i)];
@@ -273,7 +297,7 @@ Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x) {
   d.X = full(L.X);
   d.Y = full(L.Y);
   d.gamma = x[L.gamma];
-  for (std::size_t i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kMaxEpsilon); ++i) {
     d.epsilon[i] = L.eps[i] >= 0 ? x[L.eps[i]] : lmi.params.epsilon[i].value;
   }
   return d;
@@ -297,48 +321,71 @@ Eigen::VectorXd pack(const Lmi& lmi, const Decision& d) {
   full(L.X, d.X);
   full(L.Y, d.Y);
   x[L.gamma] = d.gamma;
-  for (std::size_t i = 0; i < 6; ++i)
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kMaxEpsilon); ++i)
     if (L.eps[i] >= 0) x[L.eps[i]] = d.epsilon[i];
   return x;
 }
 
 namespace {
 
-// Writes the upper-triangle block table of (31) into a 10n x 10n matrix through `put`,
-// which receives (block row, block col, n x n value); the caller mirrors it.
+// Writes the upper-triangle block table of (31) into a 10n x 10n (sound form: 12n x 12n) matrix
+// through `put`, which receives (block row, block col, n x n terms); the caller mirrors it.
 template <class Put>
 void for_each_block_of_M(const Decision& d, const LmiParams& p, Put put) {
   const int n = static_cast<int>(d.P1.rows());
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   const auto& e = d.epsilon;
   const Eigen::MatrixXd Y15 = p.layout == LmiLayout::AsPrinted ? Eigen::MatrixXd(d.Y.transpose()) : d.Y;
+  using Terms = std::vector<Eigen::MatrixXd>;
   // Each term is passed separately so the magnitude route can sum |term|.
-  put(1, 1, {-d.X, -d.X.transpose(), (e[2] * p.M1) * I, (e[3] * p.M1) * I, d.gamma * I});
-  put(1, 2, {d.P1, -d.Y});
-  put(1, 3, {d.X.transpose()});
-  put(1, 4, {d.P2});
-  put(1, 5, {Y15});
-  put(1, 6, {d.P2});
-  put(2, 2, {d.P2, d.P2.transpose(), (e[2] * p.M2) * I, (e[3] * p.M2) * I, d.gamma * I});
-  put(2, 7, {d.P2.transpose()});
-  put(2, 8, {d.P3});
-  put(2, 9, {I});
-  put(2, 10, {I});
-  put(3, 3, {-e[4] * I});
-  put(4, 4, {-e[5] * I});
-  put(5, 5, {-e[5] * I});
-  put(6, 6, {-e[2] * I});
-  put(7, 7, {-e[4] * I});
-  put(8, 8, {-e[3] * I});
-  put(9, 9, {-e[0] * I});
-  put(10, 10, {-e[1] * I});
+  Terms pi11{-d.X, -d.X.transpose(), (e[2] * p.M1) * I, (e[3] * p.M1) * I, d.gamma * I};
+  Terms b12{d.P1, -d.Y};
+  Terms pi22{d.P2, d.P2.transpose(), (e[2] * p.M2) * I, (e[3] * p.M2) * I, d.gamma * I};
+  const bool sound = p.form == LmiForm::Sound;
+  if (sound) {
+    const double delta_sq = p.delta * p.delta;
+    pi22.push_back((e[6] * delta_sq) * I);
+    pi22.push_back((e[7] * delta_sq) * I);
+  }
+  if (p.decay_rate != 0.0) {
+    const double two_alpha = 2.0 * p.decay_rate;
+    pi11.push_back(two_alpha * d.P1);
+    b12.push_back(two_alpha * d.P2);
+    pi22.push_back(two_alpha * d.P3);
+  }
+  put(1, 1, pi11);
+  put(1, 2, b12);
+  put(1, 3, Terms{d.X.transpose()});
+  put(1, 4, Terms{d.P2});
+  put(1, 5, Terms{Y15});
+  put(1, 6, Terms{d.P2});
+  put(2, 2, pi22);
+  put(2, 7, Terms{d.P2.transpose()});
+  put(2, 8, Terms{d.P3});
+  put(2, 9, Terms{I});
+  put(2, 10, Terms{I});
+  put(3, 3, Terms{-e[4] * I});
+  put(4, 4, Terms{-e[5] * I});
+  put(5, 5, Terms{-e[5] * I});
+  put(6, 6, Terms{-e[2] * I});
+  put(7, 7, Terms{-e[4] * I});
+  put(8, 8, Terms{-e[3] * I});
+  put(9, 9, Terms{-e[0] * I});
+  put(10, 10, Terms{-e[1] * I});
+  if (sound) {
+    put(1, 11, Terms{d.P1});
+    put(2, 12, Terms{d.P2.transpose()});
+    put(11, 11, Terms{-e[6] * I});
+    put(12, 12, Terms{-e[7] * I});
+  }
 }
 
 template <bool kMagnitude>
 Eigen::MatrixXd assemble(const Decision& d, const LmiParams& p) {
   const int n = static_cast<int>(d.P1.rows());
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(10 * n, 10 * n);
-  for_each_block_of_M(d, p, [&](int br, int bc, std::initializer_list<Eigen::MatrixXd> terms) {
+  const int m = m_block_count(p) * n;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(m, m);
+  for_each_block_of_M(d, p, [&](int br, int bc, const std::vector<Eigen::MatrixXd>& terms) {
     Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(n, n);
     for (const auto& t : terms) {
       if (kMagnitude) {

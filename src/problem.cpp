@@ -165,25 +165,32 @@ EpsilonSpec read_interval(const json& value, const std::string& path) {
   return spec;
 }
 
-std::array<EpsilonSpec, 6> read_epsilon(const json& value, const std::string& path) {
-  std::array<EpsilonSpec, 6> eps{};
+// lmi.epsilon: `count` entries (6 for the paper form, 8 for the sound form), each a number or
+// {min, max}; or one {min, max} object for every multiplier the form uses.
+std::array<EpsilonSpec, kMaxEpsilon> read_epsilon(const json& value, const std::string& path,
+                                                  int count, LmiForm form) {
+  std::array<EpsilonSpec, kMaxEpsilon> eps{};
   if (value.is_object()) {
     eps.fill(read_interval(value, path));
+    for (int i = count; i < kMaxEpsilon; ++i) eps[static_cast<std::size_t>(i)] = EpsilonSpec{};
     return eps;
   }
+  const std::string what = std::to_string(count) + " entries for the " + to_string(form) +
+                           " form (eps1..eps" + std::to_string(count) + ")";
   if (!value.is_array()) {
-    throw InputError(path,
-                     "expected six numbers, a list of six number or {min, max} entries, or "
-                     "one {min, max} object; got " +
-                         describe(value));
+    throw InputError(path, "expected a list of " + what +
+                               ", each a number or a {min, max} object, or one {min, max} object; got " +
+                               describe(value));
   }
-  const json& array = array_of(value, 6, path);
-  for (std::size_t i = 0; i < 6; ++i) {
+  if (value.size() != static_cast<std::size_t>(count)) {
+    throw InputError(path, "expected " + what + ", got " + std::to_string(value.size()));
+  }
+  for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
     const std::string at = child(path, i);
-    if (array[i].is_object()) {
-      eps[i] = read_interval(array[i], at);
+    if (value[i].is_object()) {
+      eps[i] = read_interval(value[i], at);
     } else {
-      eps[i].value = positive_number(array[i], at);
+      eps[i].value = positive_number(value[i], at);
     }
   }
   return eps;
@@ -206,18 +213,20 @@ int read_channels(const json& value, const std::string& path) {
   return static_cast<int>(value.get<std::int64_t>());
 }
 
-// The Lipschitz-type data: either M1 and M2 as numbers >= 0, or lmi.lipschitz.rates, a body-rate
-// box from which M1 = 0 and M2 follow (MODEL.md 4a). Exactly one of the two forms.
+// The Lipschitz-type data: either M1 and M2 (and, for the sound form, delta) as numbers >= 0, or
+// lmi.lipschitz, a body-rate box from which M1 = 0 and M2 follow (MODEL.md 4a) and an optional
+// attitude box from which delta follows (4b). Exactly one of the two ways.
 void read_lipschitz_data(const json& object, const std::string& path, const Airframe& airframe,
                          LmiParams& lmi) {
   const json* M1 = member(object, "M1");
   const json* M2 = member(object, "M2");
+  const json* delta = member(object, "delta");
   const json* lipschitz = member(object, "lipschitz");
   if (lipschitz != nullptr) {
     const std::string at = child(path, "lipschitz");
-    if (M1 != nullptr || M2 != nullptr) {
-      throw InputError(child(path, M1 != nullptr ? "M1" : "M2"),
-                       "give either M1 and M2 or lipschitz (which derives them), not both");
+    if (M1 != nullptr || M2 != nullptr || delta != nullptr) {
+      throw InputError(child(path, M1 != nullptr ? "M1" : M2 != nullptr ? "M2" : "delta"),
+                       "give either M1, M2 (and delta) or lipschitz (which derives them), not both");
     }
     const json& box = object_at(*lipschitz, at);
     lmi.rate_box = vector_of<3>(required_member(box, "rates", at), child(at, "rates"),
@@ -228,6 +237,10 @@ void read_lipschitz_data(const json& object, const std::string& path, const Airf
     }
     lmi.M1 = 0.0;
     lmi.M2 = lipschitz_M2(airframe, *lmi.rate_box).M2;
+    if (const json* attitude = member(box, "attitude")) {
+      lmi.attitude_box = vector_of<2>(*attitude, child(at, "attitude"), positive_number);
+      lmi.delta = attitude_delta(*lmi.attitude_box).delta;
+    }
     return;
   }
   if (M1 == nullptr && M2 == nullptr) {
@@ -239,18 +252,56 @@ void read_lipschitz_data(const json& object, const std::string& path, const Airf
   }
   lmi.M1 = nonnegative_number(*M1, child(path, "M1"));
   lmi.M2 = nonnegative_number(*M2, child(path, "M2"));
+  if (delta != nullptr) lmi.delta = nonnegative_number(*delta, child(path, "delta"));
+}
+
+// lmi.form and what each form needs: the sound form has an attitude bound (delta typed in, or
+// an attitude box) and the corrected layout; the paper form uses neither.
+void read_form(const json& object, const std::string& path, LmiParams& lmi) {
+  const json* form = member(object, "form");
+  const bool typed_delta = member(object, "delta") != nullptr;
+  if (form != nullptr) {
+    lmi.form = choice<LmiForm>(*form, child(path, "form"));
+  } else {
+    lmi.form = lmi.attitude_box || typed_delta ? LmiForm::Sound : LmiForm::Paper;
+  }
+  if (lmi.form == LmiForm::Paper) {
+    if (lmi.attitude_box) {
+      throw InputError(child(child(path, "lipschitz"), "attitude"),
+                       "the paper form takes f1(x1) = I and uses no attitude box: drop it, or set "
+                       "lmi.form to \"sound\"");
+    }
+    if (typed_delta) {
+      throw InputError(child(path, "delta"), "the paper form uses no delta: drop it, or set lmi.form "
+                                             "to \"sound\"");
+    }
+    return;
+  }
+  if (lmi.layout != LmiLayout::Corrected) {
+    throw InputError(child(path, "layout"),
+                     "the sound form is defined in the corrected layout only (MODEL.md 4b), got \"" +
+                         std::string(enum_name(lmi.layout)) + "\"");
+  }
+  if (lmi.rate_box && !lmi.attitude_box) {
+    throw InputError(child(path, "lipschitz"),
+                     "the sound form needs an attitude box: add lipschitz.attitude [phi_max, "
+                     "theta_max] (rad), or set lmi.form to \"paper\"");
+  }
+  if (!lmi.rate_box && !typed_delta) {
+    throw InputError(path, "missing required key \"delta\" (the sound form with typed-in M1, M2 "
+                           "needs delta >= |H(Omega) - I|_2)");
+  }
 }
 
 LmiParams read_lmi(const json& value, const std::string& path, const Airframe& airframe) {
   const json& object = object_at(value, path);
   LmiParams lmi;
-  if (const json* eps = member(object, "epsilon"))
-    lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"));
   if (const json* objective = member(object, "objective")) {
     lmi.objective = choice<Objective>(*objective, child(path, "objective"));
   }
   lmi.radius = optional_number(object, "radius", path, lmi.radius, positive_number);
   lmi.margin = optional_number(object, "margin", path, lmi.margin, nonnegative_number);
+  lmi.decay_rate = optional_number(object, "decay_rate", path, 0.0, nonnegative_number);
   if (const json* channels = member(object, "channels")) {
     lmi.channels = read_channels(*channels, child(path, "channels"));
   }
@@ -258,6 +309,10 @@ LmiParams read_lmi(const json& value, const std::string& path, const Airframe& a
     lmi.layout = choice<LmiLayout>(*layout, child(path, "layout"));
   }
   read_lipschitz_data(object, path, airframe, lmi);
+  read_form(object, path, lmi);
+  if (const json* eps = member(object, "epsilon")) {
+    lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"), epsilon_count(lmi), lmi.form);
+  }
   return lmi;
 }
 
@@ -439,7 +494,11 @@ std::string problem_digest(const nlohmann::json& doc) {
   return sha256_hex(canonical_serialisation(doc));
 }
 
+int epsilon_count(const LmiParams& params) { return params.form == LmiForm::Sound ? 8 : 6; }
+
 const char* to_string(Objective objective) { return enum_name(objective); }
+
+const char* to_string(LmiForm form) { return enum_name(form); }
 
 const char* to_string(Law law) { return enum_name(law); }
 

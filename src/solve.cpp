@@ -101,7 +101,7 @@ BoundBox bound_box(const Lmi& lmi) {
 Eigen::VectorXd initial_point(const Lmi& lmi) {
   Decision d;
   const int n = lmi.variables.n;
-  for (std::size_t i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kMaxEpsilon); ++i) {
     const EpsilonSpec& e = lmi.params.epsilon[i];
     d.epsilon[i] = e.free ? std::sqrt(e.min * e.max) : e.value;
   }

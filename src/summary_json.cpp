@@ -36,6 +36,7 @@ json to_json(const SimulationSummary& s) {
           {"final_abs_x2til", s.final_abs_x2til},
           {"max_lipschitz_ratio", s.max_lipschitz_ratio},
           {"max_rate_ratio", s.max_rate_ratio},
+          {"max_attitude_ratio", s.max_attitude_ratio ? json(*s.max_attitude_ratio) : json(nullptr)},
           {"t_end", s.t_end},
           {"samples", s.samples},
           {"integration",
@@ -60,6 +61,11 @@ SimulationSummary summary_from_json(const json& j) {
   field(j, "/final_abs_x2til", s.final_abs_x2til);
   field(j, "/max_lipschitz_ratio", s.max_lipschitz_ratio);
   field(j, "/max_rate_ratio", s.max_rate_ratio);
+  if (const auto a = j.find("max_attitude_ratio"); a != j.end() && !a->is_null()) {
+    Eigen::Vector2d ratio;
+    field(j, "/max_attitude_ratio", ratio, true);
+    s.max_attitude_ratio = ratio;
+  }
   field(j, "/t_end", s.t_end);
   field(j, "/samples", s.samples);
   IntegrationInfo& in = s.integration;

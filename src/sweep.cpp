@@ -135,6 +135,7 @@ void flatten(const json& value, const std::string& prefix, std::vector<std::pair
 std::vector<std::string> replay_columns() {
   SimulationSummary s;
   s.failure = Failure{};
+  s.max_attitude_ratio = Eigen::Vector2d::Zero();  // two columns, empty without an attitude box
   std::vector<std::pair<std::string, json>> flat;
   flatten(to_json(s), "replay", flat);
   std::vector<std::string> names;
@@ -379,7 +380,8 @@ PointRun SweepPlan::run_point(std::size_t index, const Eigen::VectorXd& warm_fro
     record["status"] = json(cert.status);
     record["t"] = cert.t;
     record["gamma"] = cert.decision.gamma;
-    record["eps"] = cert.decision.epsilon;
+    record["eps"] = std::vector<double>(cert.decision.epsilon.begin(),
+                                        cert.decision.epsilon.begin() + cert.epsilon_count);
     record["M1"] = cert.lmi_data.M1;
     record["M2"] = cert.lmi_data.M2;
     record["warm"] = synthesis.result.info.warm_started;
@@ -700,7 +702,8 @@ std::vector<std::string> csv_columns(const json& header) {
   std::vector<std::string> columns{"index"};
   for (const json& axis : header.at("axes")) columns.push_back(axis.at("key").get<std::string>());
   for (const char* c : {"status", "t", "gamma"}) columns.emplace_back(c);
-  for (int i = 0; i < 6; ++i) columns.push_back("eps." + std::to_string(i));
+  // Eight multiplier columns for either form (eps.6, eps.7 are empty for the paper form).
+  for (int i = 0; i < kMaxEpsilon; ++i) columns.push_back("eps." + std::to_string(i));
   for (const char* c : {"M1", "M2", "L1_norm", "L2_norm", "warm", "newton", "seconds", "error"}) columns.emplace_back(c);
   if (header.at("replay").get<bool>()) {
     for (const std::string& c : replay_columns()) columns.push_back(c);

@@ -172,9 +172,15 @@ bool check_variables(const Decision& d, const LmiParams& params, Checks& out) {
   return bad.empty();
 }
 
-void check_epsilon(const Decision& d, const LmiParams& params, Checks& out) {
+void check_epsilon(const Certificate& cert, const LmiParams& params, Checks& out) {
+  const Decision& d = cert.decision;
+  const int count = epsilon_count(params);
   std::string bad;
-  for (std::size_t i = 0; i < 6 && bad.empty(); ++i) {
+  if (cert.epsilon_count != count) {
+    bad = std::to_string(cert.epsilon_count) + " multipliers recorded, the " + to_string(params.form) +
+          " form has " + std::to_string(count);
+  }
+  for (std::size_t i = 0; i < static_cast<std::size_t>(count) && bad.empty(); ++i) {
     const EpsilonSpec& spec = params.epsilon[i];
     const double e = d.epsilon[i];
     const std::string name = "eps" + std::to_string(i + 1);
@@ -185,7 +191,7 @@ void check_epsilon(const Decision& d, const LmiParams& params, Checks& out) {
             num(spec.max) + "]";
     }
   }
-  const std::vector<double> eps(d.epsilon.begin(), d.epsilon.end());
+  const std::vector<double> eps(d.epsilon.begin(), d.epsilon.begin() + count);
   out.add("epsilon", bad.empty(), bad.empty() ? "eps = " + vec_text(eps) : bad);
 }
 
@@ -219,25 +225,43 @@ DefinitenessProof report_definite(const std::string& name, const std::string& cl
   return p;
 }
 
+// What definiteness of M means, per form.
+std::string m_claim(const LmiParams& params) {
+  return params.form == LmiForm::Sound ? "M(x) < 0 of the sound form (MODEL.md 4b), i.e. -M(x) > 0"
+                                       : "M(x) < 0 of (31), i.e. -M(x) > 0";
+}
+
+// The rounding count of forming an entry of M (assemble_M), for gamma_k below.
+int m_rounding_count(const LmiParams& params) {
+  if (params.form == LmiForm::Paper && params.decay_rate == 0.0) return 6;
+  // Pi22's diagonal of the sound form with a decay rate is the longest sum: two entries of P2,
+  // eps3 M2, eps4 M2, gamma, eps7 delta^2, eps8 delta^2, 2 alpha P3: 8 terms, 7 additions. A
+  // term has at most 4 roundings (eps7 and delta read from decimal text, delta * delta, the
+  // product), so |fl(m_ij) - m_ij| <= gamma_11 sum_t |t|; the floating-point magnitude sum is
+  // at least (1 - gamma_7) / (1 + gamma_4) of the exact one, which gamma_24 covers with room.
+  return 24;
+}
+
 void check_lmi_M(const Decision& d, const LmiParams& params, Checks& out, Enclosures& enc) {
   const MatrixXd A = -assemble_M(d, params);  // negation is exact
-  // Rounding of forming M. Every entry is a floating-point sum, left to right from an exact
-  // 0 + t1, of at most 5 terms (the Pi11 and Pi22 diagonals: two entries of X or P2, eps3 M1,
-  // eps4 M1, gamma), each an exact copy or one product. A term meets at most 4 additions and at
-  // most one product, and none meets both 4 additions and a product; counting one more for
-  // reading M1, M2 or a fixed eps from its decimal text still gives at most 5 roundings, so
-  // |fl(m_ij) - m_ij| <= gamma_5 sum_t |t| (Higham, Lemma 3.1 and eq. (3.5)) for the numbers
-  // as written in the problem file. assemble_M_magnitude forms sum_t |t| in floating point,
-  // which gives at least (1 - gamma_5) sum_t |t|; k = 6 covers that factor, as
-  // gamma_5 / (1 - gamma_5) = 5u / (1 - 10u) <= gamma_6. A product that underflows adds at most
-  // eta/2 absolutely (sums of subnormals are exact): one eta per entry covers it.
+  // Rounding of forming M (paper form, no decay rate). Every entry is a floating-point sum,
+  // left to right from an exact 0 + t1, of at most 5 terms (the Pi11 and Pi22 diagonals: two
+  // entries of X or P2, eps3 M1, eps4 M1, gamma), each an exact copy or one product. A term
+  // meets at most 4 additions and at most one product, and none meets both 4 additions and a
+  // product; counting one more for reading M1, M2 or a fixed eps from its decimal text still
+  // gives at most 5 roundings, so |fl(m_ij) - m_ij| <= gamma_5 sum_t |t| (Higham, Lemma 3.1
+  // and eq. (3.5)) for the numbers as written in the problem file. assemble_M_magnitude forms
+  // sum_t |t| in floating point, which gives at least (1 - gamma_5) sum_t |t|; k = 6 covers
+  // that factor, as gamma_5 / (1 - gamma_5) = 5u / (1 - 10u) <= gamma_6. The sound form and a
+  // decay rate add terms (m_rounding_count). A product that underflows adds at most eta/2
+  // absolutely (sums of subnormals are exact): one eta per entry covers it.
   const MatrixXd mag = assemble_M_magnitude(d, params);
-  const double g6 = gamma_up(6);
+  const double g6 = gamma_up(m_rounding_count(params));
   MatrixXd err(mag.rows(), mag.cols());
   for (Index j = 0; j < mag.cols(); ++j)
     for (Index i = 0; i < mag.rows(); ++i) err(i, j) = next_up(next_up(g6 * mag(i, j)) + kEta);
   const DefinitenessProof p =
-      report_definite("lmi-M", "M(x) < 0 of (31), i.e. -M(x) > 0", "-lambda_max(M)", A, err, out);
+      report_definite("lmi-M", m_claim(params), "-lambda_max(M)", A, err, out);
   if (p.proven) enc.push_back({"M", enclosure_of(p, A)});
 }
 
@@ -276,7 +300,7 @@ void check_gamma(const Decision& d, Checks& out, Enclosures& enc) {
 // The hard bounds min - eps_i <= 0 and eps_i - max <= 0 of the free multipliers: 1 x 1 blocks
 // of one subtraction each.
 void bound_enclosures(const Decision& d, const LmiParams& params, Enclosures& enc) {
-  for (std::size_t i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(epsilon_count(params)); ++i) {
     const EpsilonSpec& spec = params.epsilon[i];
     if (!spec.free) continue;
     const std::string name = "eps" + std::to_string(i + 1);
@@ -302,7 +326,7 @@ double decision_norm_upper(const Decision& d, const LmiParams& params) {
     for (Index i = 0; i < F->rows(); ++i)
       for (Index j = 0; j < F->cols(); ++j) add((*F)(i, j));
   add(d.gamma);
-  for (std::size_t i = 0; i < 6; ++i)
+  for (std::size_t i = 0; i < static_cast<std::size_t>(epsilon_count(params)); ++i)
     if (params.epsilon[i].free) add(d.epsilon[i]);
   return sqrt_up(sq);
 }
@@ -533,9 +557,13 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
   // eps > 0 by the schema), so sum |terms| = |exact| <= |fl| / (1 - gamma_4), and gamma_5 |fl|
   // bounds the error; one eta per entry covers a product that underflows. The coefficients of
   // F_ki are exact small integers or M1, M2 as read (one rounding, at most one addition when
-  // entries are merged): gamma_2 relative.
+  // entries are merged): gamma_2 relative. The sound form adds eps7 delta^2 + eps8 delta^2 to
+  // Pi22's diagonal (4 terms, 3 additions, a term of 4 roundings: eps and delta read, delta *
+  // delta, the product): gamma_7 of |exact| <= |fl| / (1 - gamma_7), covered by gamma_9; its
+  // coefficients delta^2 and a decay rate's 2 alpha have two roundings: gamma_3 covers all.
   std::vector<MatrixXd> F0_error;
-  const double g5 = gamma_up(5);
+  const bool longer = params.form == LmiForm::Sound || params.decay_rate != 0.0;
+  const double g5 = gamma_up(longer ? 9 : 5);
   for (const AffineBlock& b : lmi.blocks) {
     MatrixXd e(b.size, b.size);
     for (Index j = 0; j < b.size; ++j)
@@ -543,7 +571,7 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
         e(i, j) = b.F0(i, j) == 0.0 ? 0.0 : next_up(next_up(g5 * std::fabs(b.F0(i, j))) + kEta);
     F0_error.push_back(std::move(e));
   }
-  const DualProof p = prove_infeasible(lmi, Z, F0_error, gamma_up(2));
+  const DualProof p = prove_infeasible(lmi, Z, F0_error, gamma_up(longer ? 3 : 2));
   const std::string numbers =
       "sum <Z,F0> >= " + sci6(p.objective_lower) + ", |r|_2 <= " + sci6(p.residual_l2_upper) +
       ", proven radius " + sci6(p.radius) +
@@ -643,27 +671,97 @@ std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std
   return set;
 }
 
+std::string box_text(const std::optional<Eigen::Vector3d>& rates, const std::optional<Eigen::Vector2d>& attitude) {
+  std::string text;
+  if (rates) text += "rate box " + vec_text({(*rates)(0), (*rates)(1), (*rates)(2)}) + " rad/s";
+  if (attitude) text += (text.empty() ? "" : ", ") + std::string("attitude box ") + vec_text({(*attitude)(0), (*attitude)(1)}) + " rad";
+  return text;
+}
+
+// The form label and the domain the certificate claims must be the digest-protected embedded
+// problem's: a relabelled form would be checked as the wrong LMI, an enlarged box would claim
+// a domain the LMI data was not derived over.
+bool check_form(const Certificate& cert, const LmiParams& params, Checks& out) {
+  const LmiData& d = cert.lmi_data;
+  std::string bad;
+  if (d.form != params.form) {
+    bad = "recorded form '" + std::string(to_string(d.form)) + "' differs from the embedded problem's '" +
+          to_string(params.form) + "'";
+  } else if (d.rates.has_value() != params.rate_box.has_value() || (d.rates && *d.rates != *params.rate_box)) {
+    bad = "recorded rate box differs from the embedded problem's lmi.lipschitz.rates";
+  } else if (d.attitude.has_value() != params.attitude_box.has_value() ||
+             (d.attitude && *d.attitude != *params.attitude_box)) {
+    bad = "recorded attitude box differs from the embedded problem's lmi.lipschitz.attitude";
+  }
+  const std::string version = cert.format_version < 2 ? " (format version 1: read as the paper form, version-1 fields)" : "";
+  out.add("form", bad.empty(), bad.empty() ? std::string(to_string(params.form)) + " form" + version : bad);
+  return bad.empty();
+}
+
 // The LMI data the certificate claims to have been solved with must be at least what the
-// embedded airframe and rate box give (LMI (31) only gets harder as M1, M2 grow, since eps3,
-// eps4 > 0), and the proof then uses the recorded data.
+// embedded problem gives (the LMI only gets harder as M1, M2 grow, since eps3, eps4 > 0, and as
+// delta grows, since eps7, eps8 > 0), and the proof then uses the recorded data.
 bool check_lmi_data(const Certificate& cert, const LmiParams& params, Checks& out) {
   const LmiData& d = cert.lmi_data;
-  const bool same_box = d.rates.has_value() == params.rate_box.has_value() &&
-                        (!d.rates || *d.rates == *params.rate_box);
-  if (!same_box) {
-    out.add("lmi-data", false, "recorded rate box differs from the embedded problem's lmi.lipschitz");
-    return false;
-  }
-  const std::string numbers = "recorded M1 = " + num(d.M1) + ", M2 = " + num(d.M2) +
-                              "; from the problem M1 = " + num(params.M1) + ", M2 = " +
-                              num(params.M2) +
-                              (params.rate_box ? " (airframe over the rate box, rounded up)" : "");
-  if (!(d.M1 >= params.M1 && d.M2 >= params.M2 && std::isfinite(d.M1) && std::isfinite(d.M2))) {
+  const bool sound = params.form == LmiForm::Sound;
+  const bool derived = params.rate_box.has_value();
+  std::string numbers = "recorded M1 = " + num(d.M1) + ", M2 = " + num(d.M2) +
+                        (sound ? ", delta = " + num(d.delta) : "") + "; from the problem M1 = " +
+                        num(params.M1) + ", M2 = " + num(params.M2) +
+                        (sound ? ", delta = " + num(params.delta) : "") +
+                        (derived ? " (airframe over the " + box_text(params.rate_box, params.attitude_box) + ", rounded up)" : "");
+  const bool data_ok = d.M1 >= params.M1 && d.M2 >= params.M2 && std::isfinite(d.M1) && std::isfinite(d.M2) &&
+                       (!sound || (d.delta >= params.delta && std::isfinite(d.delta)));
+  if (!data_ok) {
     out.add("lmi-data", false, "the LMI data is smaller than the problem's: " + numbers);
     return false;
   }
   out.add("lmi-data", true, numbers);
   return true;
+}
+
+// What a valid certificate of this form proves, in one line (and no more than that).
+void note_claim(const Certificate& cert, const LmiParams& params, Checks& out) {
+  if (cert.status != SolveStatus::Feasible) return;
+  const std::string decay = params.decay_rate > 0.0 ? " with decay rate alpha = " + num(params.decay_rate) +
+                                                          " (V3' <= -2 alpha V3)" : "";
+  std::string claim;
+  if (params.form == LmiForm::Paper) {
+    claim = "paper form: LMI (31) holds" + decay + "; its derivation takes f1(x1) = I, so the observer-error "
+            "bound of Theorem 1 is not proven where roll or pitch is non-zero";
+  } else if (params.rate_box) {
+    claim = "sound form: the observer-error bound of Theorem 1" + decay + " holds for trajectories whose x1 "
+            "stays in the attitude box and whose x2, x2hat stay in the rate box (" +
+            box_text(params.rate_box, params.attitude_box) + "); that the boxes hold is checked on the "
+            "replayed trajectory only";
+  } else {
+    claim = "sound form with typed-in data: the observer-error bound of Theorem 1" + decay + " holds where "
+            "|F|^2 <= M1 |x1til|^2 + M2 |x2til|^2 and |H(Omega) - I|_2 <= delta; the tool did not derive "
+            "M1, M2, delta, so that domain is not stated";
+  }
+  out.add("claim", true, claim);
+}
+
+// The replay's domain ratios, and whether the run stayed in the certified domain.
+std::string domain_text(const LmiParams& params, const SimulationSummary& s) {
+  if (!params.rate_box) return "";
+  std::string text = ", max |w|/rate box = " + vec_text({s.max_rate_ratio(0), s.max_rate_ratio(1), s.max_rate_ratio(2)});
+  if (s.max_attitude_ratio) {
+    text += ", max |phi|, |theta| / attitude box = " + vec_text({(*s.max_attitude_ratio)(0), (*s.max_attitude_ratio)(1)});
+  }
+  const bool left = s.failure && s.failure->kind == FailureKind::Domain;
+  if (left) return text + " (the run left the certified domain)";
+  if (!decided(s) || !s.constraints_held) return text;
+  return text + (params.attitude_box ? " (x1 stayed in the attitude box, x2 and x2hat in the rate box)"
+                                     : " (x2 and x2hat stayed in the rate box)");
+}
+
+// The replay summary in the certificate's format version: version 1 has no max_attitude_ratio
+// (it had no attitude box, so the field is null in the replay).
+json replayed_as_recorded(const Certificate& cert, const SimulationSummary& s) {
+  json j = to_json(s);
+  if (cert.format_version < 2 && j.at("max_attitude_ratio").is_null()) j.erase("max_attitude_ratio");
+  return j;
 }
 
 // `recorded` is the certificate's replay as written, so that a field the typed summary does not
@@ -686,7 +784,6 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
   }
   std::string unusable;
   const std::optional<SimulationSettings> recorded = recorded_settings(cert, unusable);
-  const bool spec_box = problem.lmi.rate_box.has_value();
   SimulationSummary s;
   try {
     s = replay(problem, cert, recorded.value_or(SimulationSettings{}));
@@ -702,9 +799,7 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
       "max |e1|/kb1 = " + vec_text(e1) + ", max |e2|/kb2 = " + vec_text(e2) +
       ", max |F|^2/(M1|x1til|^2 + M2|x2til|^2) = " + num(s.max_lipschitz_ratio) +
       (s.max_lipschitz_ratio > 1.0 ? " (> 1: the LMI's Lipschitz-type bound did not hold along this run)" : "") +
-      (spec_box ? ", max |w|/rate box = " + vec_text({s.max_rate_ratio(0), s.max_rate_ratio(1), s.max_rate_ratio(2)}) +
-                      " (x2 and x2hat stayed in the certified domain)"
-                : "");
+      domain_text(problem.lmi, s);
   std::string bad;
   if (!decided(s)) {
     bad = "the replay gives no verdict: " + s.failure->reason;
@@ -719,7 +814,7 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
     }
   }
   const std::string why = !unusable.empty() ? unusable
-                          : replay_difference(recorded_json, to_json(s), "/replay");
+                          : replay_difference(recorded_json, replayed_as_recorded(cert, s), "/replay");
   if (!why.empty()) bad += (bad.empty() ? "" : "; ") + why;
   out.add("replay", bad.empty(),
           (bad.empty() ? std::string("every constraint held, every recorded field agrees with "
@@ -754,14 +849,16 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
   const bool decided = check_status(cert, out);
   if (problem && decided) {
     LmiParams params = problem->lmi;
-    if (cert.status == SolveStatus::Feasible && check_lmi_data(cert, params, out)) {
+    const bool form_ok = check_form(cert, params, out);
+    if (cert.status == SolveStatus::Feasible && form_ok && check_lmi_data(cert, params, out)) {
       params.M1 = cert.lmi_data.M1;
       params.M2 = cert.lmi_data.M2;
+      if (params.form == LmiForm::Sound) params.delta = cert.lmi_data.delta;
     }
     if (cert.status == SolveStatus::Feasible) {
       if (check_variables(cert.decision, params, out)) {
         Enclosures enc;
-        check_epsilon(cert.decision, params, out);
+        check_epsilon(cert, params, out);
         check_radius(cert.decision, params, out);
         check_lmi_M(cert.decision, params, out, enc);
         check_lmi_P(cert.decision, out, enc);
@@ -789,6 +886,7 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
       }
     }
     note_unproven(cert, out);
+    note_claim(cert, params, out);
   }
 
   v.checks = out.take();

@@ -86,7 +86,11 @@ void expect_same(const Certificate& a, const Certificate& b) {
   EXPECT_EQ(a.decision.X, b.decision.X);
   EXPECT_EQ(a.decision.Y, b.decision.Y);
   EXPECT_EQ(a.decision.gamma, b.decision.gamma);
-  EXPECT_EQ(a.decision.epsilon, b.decision.epsilon);
+  EXPECT_EQ(a.epsilon_count, b.epsilon_count);
+  for (int i = 0; i < a.epsilon_count; ++i) EXPECT_EQ(a.decision.epsilon[static_cast<std::size_t>(i)], b.decision.epsilon[static_cast<std::size_t>(i)]);
+  EXPECT_EQ(a.lmi_data.form, b.lmi_data.form);
+  EXPECT_EQ(a.lmi_data.delta, b.lmi_data.delta);
+  EXPECT_EQ(a.lmi_data.attitude, b.lmi_data.attitude);
   EXPECT_EQ(a.gains.L1, b.gains.L1);
   EXPECT_EQ(a.gains.L2, b.gains.L2);
   EXPECT_EQ(a.block_names, b.block_names);
@@ -246,8 +250,8 @@ TEST(CertificateReader, RejectsWhatTheSchemaOrTheShapesForbid) {
   j["status"] = "almost";
   EXPECT_EQ(error_of(j).rfind("/status: ", 0), 0u) << error_of(j);
   j = good;
-  j["format_version"] = 2;
-  EXPECT_EQ(error_of(j), "/format_version: unsupported format version 2 (this helisynth reads 1)");
+  j["format_version"] = 3;
+  EXPECT_EQ(error_of(j), "/format_version: unsupported format version 3 (this helisynth reads 1 and 2)");
   EXPECT_EQ(error_of(json::array()), "/: a certificate is a JSON object, got array");
   EXPECT_EQ(error_of(read_json(source_path("problems/default.json"))).rfind("/format: not a helisynth certificate", 0), 0u);
   j = to_json(synthetic_certificate(SolveStatus::Infeasible));
@@ -350,8 +354,13 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
   std::set<std::string> keys;
   for (auto it = s.begin(); it != s.end(); ++it) keys.insert(it.key());
   // README, "synth": the documented --json keys.
-  EXPECT_EQ(keys, (std::set<std::string>{"status", "t", "L1", "L2", "gamma", "epsilon", "M1", "M2",
-                                         "lambda_max", "reason", "iterations", "seconds", "certificate"}));
+  EXPECT_EQ(keys, (std::set<std::string>{"status", "t", "L1", "L2", "gamma", "epsilon", "form", "M1", "M2",
+                                         "delta", "lambda_max", "reason", "iterations", "seconds", "certificate",
+                                         "replay", "hint"}));
+  EXPECT_EQ(s.at("form"), "paper");
+  EXPECT_TRUE(s.at("delta").is_null());
+  EXPECT_TRUE(s.at("hint").is_null());  // feasible: nothing to recover from
+  EXPECT_EQ(s.at("replay").at("constraints_held"), true);
   EXPECT_EQ(s.at("status"), "feasible");
   EXPECT_NEAR(s.at("t").get<double>(), reference_tstar("default_problem_n4_corrected"), 1e-6);
   EXPECT_EQ(s.at("certificate"), cert);
@@ -364,7 +373,7 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
   EXPECT_EQ(s.at("M1").get<double>(), 0.01);  // problems/default.json
   EXPECT_EQ(s.at("M2").get<double>(), 0.01);
   EXPECT_EQ(s.at("epsilon").get<std::vector<double>>(),
-            std::vector<double>(c.decision.epsilon.begin(), c.decision.epsilon.end()));
+            std::vector<double>(c.decision.epsilon.begin(), c.decision.epsilon.begin() + 6));
   EXPECT_EQ(s.at("iterations").get<int>(), c.solver.newton_iterations);
   ASSERT_EQ(s.at("lambda_max").size(), c.block_names.size());
   for (std::size_t k = 0; k < c.block_names.size(); ++k)

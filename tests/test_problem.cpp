@@ -369,7 +369,9 @@ TEST(GoodProblems, MinimalHasNoOptionalSections) {
 TEST(GoodProblems, ObserverOnlyWithFreeMultipliers) {
   const Problem p = load_problem_file(kGoodDir + "/observer_only_n8.json");
   EXPECT_EQ(p.lmi.channels, 8);
-  for (const EpsilonSpec& eps : p.lmi.epsilon) {
+  ASSERT_EQ(epsilon_count(p.lmi), 6);  // the paper form's eps1..eps6
+  for (int i = 0; i < 6; ++i) {
+    const EpsilonSpec& eps = p.lmi.epsilon[static_cast<std::size_t>(i)];
     EXPECT_TRUE(eps.free);
     EXPECT_EQ(eps.min, 0.01);
     EXPECT_EQ(eps.max, 1000.0);

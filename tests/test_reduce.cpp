@@ -45,6 +45,17 @@ std::vector<Case> cases() {
       {"printed-as-printed", {{"M1", 0.2}, {"M2", 0.3}, {"epsilon", {1, 1, 1, 1, 1, 1}}, {"layout", "as-printed"}},
        false},
       {"small-as-printed", {{"M1", 0.01}, {"M2", 0.01}, {"epsilon", free}, {"layout", "as-printed"}}, true},
+      // The sound form (MODEL.md 4b) with typed-in data. Its worked example is feasible
+      // (t* = -0.670445, CVXOPT and CSDP). The sound M contains the corrected (31) plus
+      // (eps7 + eps8) delta^2 I >= 0 in Pi22 as its leading 10 x 10 blocks, so it is infeasible
+      // wherever the paper form is: the printed data, fixed or free eps.
+      {"sound-worked-example",
+       {{"form", "sound"}, {"M1", 0.0}, {"M2", 0.009519262}, {"delta", 0.1430098},
+        {"epsilon", {1, 1, free, free, free, free, free, free}}},
+       true},
+      {"sound-printed-fixed-eps",
+       {{"form", "sound"}, {"M1", 0.2}, {"M2", 0.3}, {"delta", 0.1}, {"epsilon", {1, 1, 1, 1, 1, 1, 1, 1}}}, false},
+      {"sound-printed-free-eps", {{"form", "sound"}, {"M1", 0.2}, {"M2", 0.3}, {"delta", 0.1}, {"epsilon", free}}, false},
   };
 }
 

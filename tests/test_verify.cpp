@@ -163,9 +163,9 @@ json json_of(const MatrixXd& M) {
 }
 
 const std::vector<std::string> kFeasibleChecks = {
-    "digest", "problem",     "status",      "lmi-data",    "variables", "epsilon", "radius",
-    "lmi-M",  "lmi-P",       "lmi-P1-eps5", "lmi-P3-eps6", "gamma",     "blocks",  "t",
-    "gains",  "replay",      "objective",   "solver"};
+    "digest", "problem",     "status",      "form",        "lmi-data",  "variables", "epsilon", "radius",
+    "lmi-M",  "lmi-P",       "lmi-P1-eps5", "lmi-P3-eps6", "gamma",     "blocks",    "t",
+    "gains",  "replay",      "objective",   "solver",      "claim"};
 
 // ---------------------------------------------------------------------------------------------
 // Feasible certificates.
@@ -485,13 +485,14 @@ TEST(VerifyLmiData, RecordedM2BelowTheAirframesRejected) {
   EXPECT_NE(find(v, "lmi-data")->detail.find("smaller"), std::string::npos);
 }
 
+// The recorded box must be the embedded problem's: the "form" check compares the domain.
 TEST(VerifyLmiData, ForgedRateBoxRejected) {
   json cert = in_box().certificate;
   cert["lmi_data"]["rates"][2] = 0.3;
-  EXPECT_TRUE(failed(verify(cert)).count("lmi-data"));
+  EXPECT_TRUE(failed(verify(cert)).count("form"));
   cert = in_box().certificate;
   cert["lmi_data"]["rates"] = nullptr;
-  EXPECT_TRUE(failed(verify(cert)).count("lmi-data"));
+  EXPECT_TRUE(failed(verify(cert)).count("form"));
 }
 
 TEST(VerifyLmiData, ReplayThatLeavesTheBoxRejected) {
@@ -642,7 +643,7 @@ TEST(VerifyUnreadable, StructuralErrorsNameTheirPath) {
   cert["surplus"] = 1;
   EXPECT_EQ(error_path(cert), "");
   cert = feasible().certificate;
-  cert["format_version"] = 2;
+  cert["format_version"] = 3;
   EXPECT_EQ(error_path(cert), "/format_version");
   EXPECT_EQ(error_path(json::array()), "");
 }

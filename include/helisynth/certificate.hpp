@@ -14,15 +14,24 @@
 
 namespace helisynth {
 
-inline constexpr int kCertificateFormatVersion = 1;
+/// Version 2 added the sound form (lmi_data.form, delta, attitude; replay.max_attitude_ratio).
+/// Version 1 is still read, as the paper form.
+inline constexpr int kCertificateFormatVersion = 2;
 
-/// The Lipschitz-type data LMI (31) was solved with (lmi.M1, lmi.M2, or derived from the
-/// airframe over lmi.lipschitz's rate box).
+/// The LMI data the certificate was solved with: its form; M1, M2 (lmi.M1, lmi.M2, or derived
+/// from the airframe over lmi.lipschitz's rate box); for the sound form delta (lmi.delta, or
+/// derived over the attitude box).
 struct LmiData {
+  LmiForm form = LmiForm::Paper;
   double M1 = 0.0;
   double M2 = 0.0;
+  double delta = 0.0;  // sound form only (written as null for the paper form)
   std::optional<Eigen::Vector3d> rates;
+  std::optional<Eigen::Vector2d> attitude;
 };
+
+/// The LMI data of `params`, as a certificate records it.
+LmiData lmi_data_of(const LmiParams& params);
 
 struct Certificate {
   int format_version = kCertificateFormatVersion;
@@ -34,6 +43,7 @@ struct Certificate {
   double t = 0.0;
   double t_lower = 0.0;
   Decision decision;
+  int epsilon_count = 6;  // entries of decision.epsilon the file carries (the form's count)
   Gains gains;
   std::vector<std::string> block_names;
   std::vector<double> lambda_max;

@@ -59,6 +59,9 @@ struct ClosedLoopSpec {
   // The body-rate box the LMI's M2 was derived over (lmi.lipschitz): x2 and x2hat must stay in
   // it, or the run has left the domain the certificate was proven on.
   std::optional<Eigen::Vector3d> rate_box;
+  // The attitude box of the sound form (lmi.lipschitz.attitude): the measured phi, theta must
+  // stay in it, or the run has left the certified domain.
+  std::optional<Eigen::Vector2d> attitude_box;
 };
 
 /// One sample of the trajectory (for --csv and plots).
@@ -73,7 +76,7 @@ struct Sample {
 enum class FailureKind {
   Assumption,   // Assumption 1: an initial error on or outside its bound
   Constraint,   // |e1_i| reached kb1_i or |e2_i| reached kb2_i
-  Domain,       // x2 or x2hat left the certified body-rate box (lmi.lipschitz)
+  Domain,       // x2 or x2hat left the certified body-rate box, or x1 the attitude box
   Plant,        // left the plant's domain: |theta| >= pi/2 or cos(phi) cos(theta) <= 0
   NonFinite,    // a state or a controller output is not finite
   Integration,  // the integrator could not deliver the requested accuracy: no verdict
@@ -101,6 +104,8 @@ struct SimulationSummary {
   // max_t |w_i| / rate_box_i over x2 and x2hat (0 without a rate box): at most 1 in a run
   // that stayed in the certified domain.
   Eigen::Vector3d max_rate_ratio = Eigen::Vector3d::Zero();
+  // max_t |phi| / phi_max, |theta| / theta_max of the measured x1, with an attitude box.
+  std::optional<Eigen::Vector2d> max_attitude_ratio;
   double t_end = 0.0;
   long samples = 0;  // points on the scenario.step grid (the CSV rows)
   IntegrationInfo integration;

@@ -135,6 +135,14 @@ struct EnumNames<LmiLayout> {
   }};
 };
 
+template <>
+struct EnumNames<LmiForm> {
+  static constexpr std::array<std::pair<LmiForm, const char*>, 2> table{{
+      {LmiForm::Paper, "paper"},
+      {LmiForm::Sound, "sound"},
+  }};
+};
+
 // ObserverInit::Explicit is written as an object {x1hat, x2hat}, never as a name.
 template <>
 struct EnumNames<ObserverInit> {

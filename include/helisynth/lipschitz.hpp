@@ -27,4 +27,21 @@ struct LipschitzBound {
 /// Rates must be finite and > 0 (InputError otherwise).
 LipschitzBound lipschitz_M2(const Airframe& airframe, const Eigen::Vector3d& rates);
 
+/// H(Omega) - I of eq. (1) (psi does not enter H): the part of f1(x1) = I + Delta(x1) that the
+/// paper form of (31) drops (MODEL.md 4b).
+Eigen::Matrix3d kinematics_deviation(double phi, double theta);
+
+struct AttitudeBound {
+  double delta = 0.0;          // proven upper bound on sigma_max(U) >= |H(Omega) - I|_2 on the box
+  double delta_nominal = 0.0;  // sigma_max(U) in plain floating point (not a bound)
+  Eigen::Matrix3d U = Eigen::Matrix3d::Zero();  // entrywise upper bounds of |H - I| (rounded up)
+};
+
+/// delta of MODEL.md 4b over |phi| <= attitude(0), |theta| <= attitude(1): the entries of
+/// H - I are bounded in absolute value by U, |Delta|_2 <= |U|_2 (the spectral norm is monotone
+/// on non-negative matrices), and sigma_max(U) is bounded like M2, so that rounding (and the
+/// libm's documented error, allowed four times over) can only make delta larger. Each bound
+/// must lie in (0, pi/2) (InputError otherwise).
+AttitudeBound attitude_delta(const Eigen::Vector2d& attitude);
+
 }  // namespace helisynth

@@ -2,7 +2,10 @@
 // LMI (31) of MODEL.md section 4 in affine form  F_k(x) = F_k0 + sum_i x_i F_ki <= 0.
 //
 // Blocks, all in "negative (semi)definite" form:
-//   "M"          M(x) of (31), 10n x 10n                     relaxed by feasp's t
+//   "M"          M(x) of (31), 10n x 10n (paper form) or 12n x 12n (sound form, MODEL.md 4b:
+//                blocks (1,11) P1, (2,12) P2^T, (11,11) -eps7 I, (12,12) -eps8 I, and
+//                (eps7 + eps8) delta^2 I in Pi22); lmi.decay_rate alpha adds 2 alpha P1,
+//                2 alpha P2, 2 alpha P3 to blocks (1,1), (1,2), (2,2)   relaxed by feasp's t
 //   "P"          -[[P1, P2], [P2^T, P3]], 2n x 2n            relaxed
 //   "P1-eps5"    eps5 I - P1, n x n                           relaxed
 //   "P3-eps6"    eps6 I - P3, n x n                           relaxed
@@ -52,20 +55,21 @@ struct AffineBlock {
 
 /// Where each matrix variable lives in the decision vector x.
 /// P1, P3 symmetric: upper triangle row by row (i <= j). P2, X, Y full: row-major.
-/// Then gamma, then each free eps_i in order i = 1..6.
+/// Then gamma, then each free eps_i in order i = 1..8 (8 for the sound form).
 struct VariableLayout {
   int n = 0;
   int P1 = 0, P2 = 0, P3 = 0, X = 0, Y = 0, gamma = 0;
-  std::array<int, 6> eps{{-1, -1, -1, -1, -1, -1}};  // index of eps_{i+1}, -1 when fixed
+  std::array<int, kMaxEpsilon> eps{{-1, -1, -1, -1, -1, -1, -1, -1}};  // index of eps_{i+1}, -1 when fixed
   int count = 0;
   std::vector<std::string> names;  // "P1[0,1]", "gamma", "eps3", ...
 };
 
-/// The decision variables as matrices; epsilon holds all six values used (fixed or solved).
+/// The decision variables as matrices; epsilon holds the values used (fixed or solved), the
+/// first epsilon_count(params) of them (the rest are 1 and enter no block).
 struct Decision {
   Eigen::MatrixXd P1, P2, P3, X, Y;
   double gamma = 0.0;
-  std::array<double, 6> epsilon{};
+  std::array<double, kMaxEpsilon> epsilon{{1, 1, 1, 1, 1, 1, 1, 1}};
 };
 
 struct Lmi {
@@ -86,12 +90,15 @@ Lmi build_lmi(const LmiParams& params);
 Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x);
 Eigen::VectorXd pack(const Lmi& lmi, const Decision& d);
 
+/// Number of n x n block rows of M: 10 (paper form) or 12 (sound form).
+int m_block_count(const LmiParams& params);
+
 /// M(x) of (31) assembled directly from the block table of MODEL.md (a second route to the
 /// affine builder, used by the verifier and the tests).
 Eigen::MatrixXd assemble_M(const Decision& d, const LmiParams& params);
 
 /// Entrywise sum of the magnitudes of the terms that make up each entry of assemble_M
-/// (e.g. 2|X_ii| + (eps3+eps4) M1 + gamma on the Pi11 diagonal): the scale of the rounding
+/// (e.g. 2|X_ii| + eps3 M1 + eps4 M1 + gamma on the Pi11 diagonal): the scale of the rounding
 /// error of forming M in floating point, for the rigorous checks.
 Eigen::MatrixXd assemble_M_magnitude(const Decision& d, const LmiParams& params);
 

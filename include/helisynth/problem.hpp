@@ -18,7 +18,7 @@ struct Airframe {
   Eigen::Vector3d inertia = Eigen::Vector3d::Zero();
 };
 
-/// One LMI multiplier eps_i (i = 1..6): a fixed number, or a decision variable with hard
+/// One LMI multiplier eps_i (i = 1..8): a fixed number, or a decision variable with hard
 /// bounds min <= eps_i <= max (0 < min <= max).
 struct EpsilonSpec {
   bool free = false;
@@ -33,13 +33,27 @@ enum class Objective { Feasibility, MaxDecay, AnalyticCenter };
 /// and tests/test_lmi.cpp) needs Y. "corrected" is the default.
 enum class LmiLayout { Corrected, AsPrinted };
 
+/// Which LMI: Paper is (31) as the paper derives it, with f1(x1) = I inside V3' (it proves the
+/// observer bound only at zero roll and pitch); Sound is MODEL.md 4b, (31) in the corrected
+/// layout with the attitude kinematics f1 = I + Delta bounded by delta (blocks 11, 12).
+enum class LmiForm { Paper, Sound };
+
+/// The multipliers: eps1..eps6 of (31), eps7, eps8 of the sound form's blocks 11, 12.
+inline constexpr int kMaxEpsilon = 8;
+
 struct LmiParams {
   double M1 = 0.0;  // Lipschitz-type bounds |F|^2 <= M1|x1til|^2 + M2|x2til|^2 (>= 0)
   double M2 = 0.0;
   // lmi.lipschitz: the body-rate box |p|, |q|, |r| <= rate_box (rad/s) over which M1 = 0 and
   // M2 were derived from the airframe (lipschitz.hpp); empty when the file gives M1, M2.
   std::optional<Eigen::Vector3d> rate_box;
-  std::array<EpsilonSpec, 6> epsilon{};
+  // lmi.lipschitz.attitude: |phi| <= attitude_box(0), |theta| <= attitude_box(1) (rad), over
+  // which delta bounds |H(Omega) - I|_2 (MODEL.md 4b); empty without it.
+  std::optional<Eigen::Vector2d> attitude_box;
+  double delta = 0.0;  // sound form only: |Delta(x1)|_2 <= delta on the certified domain
+  LmiForm form = LmiForm::Paper;
+  double decay_rate = 0.0;  // alpha >= 0: 2 alpha P added to the quadratic form of V3'
+  std::array<EpsilonSpec, kMaxEpsilon> epsilon{};  // entries past epsilon_count() unused
   Objective objective = Objective::Feasibility;
   double radius = 1e9;   // feasp's feasibility radius: |x|_2 <= radius
   double margin = 1e-4;  // max-decay / analytic-center keep lambda_max(F_k) <= -margin
@@ -107,7 +121,11 @@ std::string canonical_serialisation(const nlohmann::json& doc);
 /// Lower-case hex SHA-256 of canonical_serialisation(doc).
 std::string problem_digest(const nlohmann::json& doc);
 
+/// How many multipliers the form uses: 6 (paper) or 8 (sound).
+int epsilon_count(const LmiParams& params);
+
 const char* to_string(Objective);
+const char* to_string(LmiForm);
 const char* to_string(Law);
 
 }  // namespace helisynth

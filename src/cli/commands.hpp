@@ -17,6 +17,8 @@ enum ExitCode : int {
   kExitNo = 1,          // the answer is no: infeasible / rejected / a constraint failed
   kExitBadInput = 2,    // bad input or usage
   kExitNumerical = 3,   // inaccurate or numerical failure
+  kExitReplayFailed = 4,  // synth: the LMI is feasible, the replay of its gains failed
+  kExitInternal = 5,    // an internal error (a std::exception that reached main)
 };
 
 using Runner = std::function<int()>;
@@ -37,6 +39,7 @@ void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
 void setup_export(CLI::App& app, Runner& run);
 void setup_frontier(CLI::App& app, Runner& run);
+void setup_envelope(CLI::App& app, Runner& run);
 void setup_tune(CLI::App& app, Runner& run);
 void setup_sweep(CLI::App& app, Runner& run);
 void setup_merge(CLI::App& app, Runner& run);

@@ -43,7 +43,8 @@ void apply_set(nlohmann::json& doc, const std::string& assignment) {
   if (used == 0 || used != value.size() || !std::isfinite(v)) {
     throw InputError("", "--set '" + assignment + "': '" + value + "' is not a finite number");
   }
-  set_key(doc, assignment.substr(0, eq), v);
+  // A field the schema allows but the file leaves at its default (lmi.decay_rate) is created.
+  set_key(doc, assignment.substr(0, eq), v, KeyValue::Scalar);
 }
 
 std::string value_text(const nlohmann::json& v) {

@@ -17,10 +17,12 @@ int main(int argc, char** argv) {
       "  helisynth verify cert.json                             re-prove it (CI: exit 0 valid, 1 rejected)\n"
       "  helisynth simulate problems/certified.json --cert cert.json --csv run.csv\n"
       "  helisynth frontier problems/certified.json --scale lmi.lipschitz.rates   the certified envelope\n"
+      "  helisynth envelope problems/near-hover.json --rates 0.25:2:8             rate box vs attitude box\n"
       "  helisynth tune problems/certified.json --params controller.k1 --bounds 1:4 -o tuned.json\n"
       "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n\n"
       "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage,\n"
-      "3 inaccurate (synth) or no verdict (simulate).",
+      "3 inaccurate (synth) or no verdict (simulate), 4 synth: LMI feasible but the replay failed,\n"
+      "5 internal error.",
       "helisynth"};
   app.set_version_flag("--version", std::string("helisynth ") + HELISYNTH_VERSION);
   app.require_subcommand(1);
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
   setup_simulate(app, run);
   setup_export(app, run);
   setup_frontier(app, run);
+  setup_envelope(app, run);
   setup_tune(app, run);
   setup_sweep(app, run);
   setup_merge(app, run);

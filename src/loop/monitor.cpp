@@ -13,6 +13,7 @@ namespace {
 const char* const kE1Channel[4] = {"h", "phi", "theta", "psi"};
 const char* const kE2Channel[4] = {"v", "p", "q", "r"};
 const char* const kRate[3] = {"p", "q", "r"};
+const char* const kAttitude[2] = {"phi", "theta"};
 // The edge of the plant's domain, cos(phi) cos(theta) > 0: the thrust needed there is 1e6
 // times the hover thrust.
 constexpr double kMinTilt = 1e-6;
@@ -67,6 +68,18 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
         return Failure{t, kRate[i], FailureKind::Domain,
                        std::string("left the certified domain: |") + kRate[i] + (plant ? "" : "hat") +
                            "| = " + exact(plant ? w : what) + " > " + exact(box(i))};
+      }
+    }
+  }
+  if (spec.attitude_box) {
+    // The sound form bounds |H(Omega) - I| over this box (MODEL.md 4b); the observer uses the
+    // measured x1, so the plant's phi, theta are what must stay in it.
+    for (int i = 0; i < 2; ++i) {
+      const double a = std::abs(s(1 + i)), box = (*spec.attitude_box)(i);
+      if (a > box) {
+        return Failure{t, kAttitude[i], FailureKind::Domain,
+                       std::string("left the certified domain: |") + kAttitude[i] + "| = " + exact(a) +
+                           " > " + exact(box)};
       }
     }
   }
@@ -129,6 +142,11 @@ void Monitor::record(double t, const LoopState& s, const Eval& ev) {
   if (spec.rate_box) {
     const Vec3 w = s.segment<3>(5).cwiseAbs().cwiseMax(s.segment<3>(13).cwiseAbs());
     summary_.max_rate_ratio = summary_.max_rate_ratio.cwiseMax(w.cwiseQuotient(*spec.rate_box));
+  }
+  if (spec.attitude_box) {
+    const Eigen::Vector2d a = s.segment<2>(1).cwiseAbs().cwiseQuotient(*spec.attitude_box);
+    summary_.max_attitude_ratio =
+        summary_.max_attitude_ratio ? summary_.max_attitude_ratio->cwiseMax(a) : a;
   }
   // The LMI assumes |F|^2 <= M1 |x1til|^2 + M2 |x2til|^2 with F = f2(x2) - f2(x2hat); a ratio
   // above 1 means the bound the certificate was proven under did not hold along this run.

@@ -105,6 +105,7 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
   spec.M1 = problem.lmi.M1;
   spec.M2 = problem.lmi.M2;
   spec.rate_box = problem.lmi.rate_box;
+  spec.attitude_box = problem.lmi.attitude_box;
   return spec;
 }
 
