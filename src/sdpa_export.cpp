@@ -9,13 +9,6 @@
 namespace helisynth {
 namespace {
 
-// One SDPA block: one of the LMI's matrix blocks, or the diagonal block gathering the 1 x 1
-// ones (`members`: LMI block indices, one diagonal position each).
-struct SdpaBlock {
-  int lmi_block = -1;
-  std::vector<int> members;
-};
-
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -24,10 +17,21 @@ std::string number(double v) {
 
 }  // namespace
 
-std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
-  const int nx = lmi.variables.count;
-  const int t_index = nx + 1;  // SDPA numbers variables from 1
-  std::vector<SdpaBlock> blocks;
+bool sdpa_radius_block(const Lmi& lmi, const SdpaOptions& options) {
+  switch (options.radius) {
+    case SdpaOptions::Radius::Keep:
+      return true;
+    case SdpaOptions::Radius::Omit:
+      return false;
+    case SdpaOptions::Radius::Auto:
+      break;
+  }
+  return lmi.params.radius < kSdpaRadiusOmitFrom;
+}
+
+SdpaStructure sdpa_structure(const Lmi& lmi, bool radius_block) {
+  SdpaStructure s;
+  s.variables = lmi.variables.count + 1;
   SdpaBlock diagonal;
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     if (lmi.blocks[k].size == 1) {
@@ -35,18 +39,62 @@ std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
     } else {
       SdpaBlock b;
       b.lmi_block = static_cast<int>(k);
-      blocks.push_back(b);
+      b.size = lmi.blocks[k].size;
+      s.blocks.push_back(b);
     }
   }
+  diagonal.size = -static_cast<int>(diagonal.members.size());
+  if (!diagonal.members.empty()) s.blocks.push_back(diagonal);
+  if (radius_block) {
+    SdpaBlock r;
+    r.radius = true;
+    r.size = s.variables;
+    s.blocks.push_back(r);
+  }
+  return s;
+}
+
+std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
+  const int nx = lmi.variables.count;
+  const int t_index = nx + 1;  // SDPA numbers variables from 1
+  const bool with_radius = sdpa_radius_block(lmi, options);
+  const SdpaStructure s = sdpa_structure(lmi, with_radius);
+
   std::ostringstream out;
-  out << "\"helisynth: feasp program of LMI (31), n = " << lmi.variables.n << ", variables (x, t), x as in "
-      << "the certificate's variables, t last\"\n";
-  const int nblocks = static_cast<int>(blocks.size()) + (diagonal.members.empty() ? 0 : 1) + (options.radius_block ? 1 : 0);
+  // Comment lines (SDPA and CSDP skip lines starting with '"' or '*' before the sizes).
+  out << "\"helisynth: feasp program of LMI (31), n = " << lmi.variables.n << ": minimise t s.t. t I - F_k(x) >= 0 "
+      << "(relaxed blocks), -F_k(x) >= 0 (eps bounds)\n";
+  out << "* variables y = (x, t): x_1..x_" << nx << " as in the certificate's variables (P1, P3 upper triangle "
+      << "row by row, P2, X, Y row-major, gamma, free eps), t = y_" << t_index << "\n";
+  out << "* t* = min t = c'y: CSDP's \"Dual objective value\" (CSDP's y is (x, t)), SDPA's objValPrimal (its xVec)\n";
+  out << "* blocks:";
+  for (std::size_t i = 0; i < s.blocks.size(); ++i) {
+    const SdpaBlock& b = s.blocks[i];
+    out << " " << i + 1 << "=";
+    if (b.radius) {
+      out << "radius";
+    } else if (b.lmi_block >= 0) {
+      out << lmi.blocks[static_cast<std::size_t>(b.lmi_block)].name;
+    } else {
+      out << "diag(";
+      for (std::size_t p = 0; p < b.members.size(); ++p)
+        out << (p ? "," : "") << lmi.blocks[static_cast<std::size_t>(b.members[p])].name;
+      out << ")";
+    }
+  }
+  out << "\n";
+  if (with_radius) {
+    out << "* radius block [[R, x'], [x, R I]] >= 0 (|x|_2 <= R), R = " << number(lmi.params.radius) << "\n";
+  } else {
+    out << "* no radius block: lmi.radius = " << number(lmi.params.radius)
+        << (lmi.params.radius >= kSdpaRadiusOmitFrom ? " >= 1e6 is left out (it only spoils the solvers' scaling; "
+                                                       "export --radius keeps it)"
+                                                     : " left out by --no-radius")
+        << "; helisynth verify still checks |x|_2 <= R\n";
+  }
   // Bare numbers on the size lines, the form every SDPA-format reader accepts.
-  out << nx + 1 << "\n" << nblocks << "\n";
-  for (const auto& b : blocks) out << lmi.blocks[static_cast<std::size_t>(b.lmi_block)].size << " ";
-  if (!diagonal.members.empty()) out << -static_cast<int>(diagonal.members.size()) << " ";
-  if (options.radius_block) out << nx + 1 << " ";
+  out << nx + 1 << "\n" << s.blocks.size() << "\n";
+  for (const auto& b : s.blocks) out << b.size << " ";
   out << "\n";
   for (int i = 0; i < nx; ++i) out << "0 ";
   out << "1\n";
@@ -67,16 +115,18 @@ std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
       for (int r = 0; r < b.size; ++r) out << t_index << " " << blockno << " " << r + offset + 1 << " " << r + offset + 1 << " 1\n";
   };
   int blockno = 1;
-  for (const auto& b : blocks) write_block(blockno++, b.lmi_block, 0);
-  if (!diagonal.members.empty()) {
-    for (std::size_t p = 0; p < diagonal.members.size(); ++p) write_block(blockno, diagonal.members[p], static_cast<int>(p));
+  for (const auto& b : s.blocks) {
+    if (b.radius) {
+      // [[R, x^T], [x, R I]] >= 0  <=>  |x|_2 <= R:  G_0 = -R I, G_i = E_{1,i+1} + E_{i+1,1}.
+      const std::string R = number(lmi.params.radius);
+      for (int r = 1; r <= nx + 1; ++r) out << "0 " << blockno << " " << r << " " << r << " -" << R << "\n";
+      for (int i = 0; i < nx; ++i) out << i + 1 << " " << blockno << " 1 " << i + 2 << " 1\n";
+    } else if (b.lmi_block >= 0) {
+      write_block(blockno, b.lmi_block, 0);
+    } else {
+      for (std::size_t p = 0; p < b.members.size(); ++p) write_block(blockno, b.members[p], static_cast<int>(p));
+    }
     ++blockno;
-  }
-  if (options.radius_block) {
-    // [[R, x^T], [x, R I]] >= 0  <=>  |x|_2 <= R:  G_0 = -R I, G_i = E_{1,i+1} + E_{i+1,1}.
-    const std::string R = number(lmi.params.radius);
-    for (int r = 1; r <= nx + 1; ++r) out << "0 " << blockno << " " << r << " " << r << " -" << R << "\n";
-    for (int i = 0; i < nx; ++i) out << i + 1 << " " << blockno << " 1 " << i + 2 << " 1\n";
   }
   return out.str();
 }

@@ -36,6 +36,7 @@ void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
 void setup_export(CLI::App& app, Runner& run);
+void setup_import(CLI::App& app, Runner& run);
 void setup_frontier(CLI::App& app, Runner& run);
 void setup_tune(CLI::App& app, Runner& run);
 void setup_sweep(CLI::App& app, Runner& run);

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   setup_verify(app, run);
   setup_simulate(app, run);
   setup_export(app, run);
+  setup_import(app, run);
   setup_frontier(app, run);
   setup_tune(app, run);
   setup_sweep(app, run);
