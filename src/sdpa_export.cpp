@@ -64,8 +64,18 @@ std::string to_sdpa(const Lmi& lmi, const SdpaOptions& options) {
   // Comment lines (SDPA and CSDP skip lines starting with '"' or '*' before the sizes).
   out << "\"helisynth: feasp program of LMI (31), n = " << lmi.variables.n << ": minimise t s.t. t I - F_k(x) >= 0 "
       << "(relaxed blocks), -F_k(x) >= 0 (eps bounds)\n";
-  out << "* variables y = (x, t): x_1..x_" << nx << " as in the certificate's variables (P1, P3 upper triangle "
-      << "row by row, P2, X, Y row-major, gamma, free eps), t = y_" << t_index << "\n";
+  out << "* variables y = (x, t), t = y_" << t_index << "; x as in the certificate's variables (P1, P2, P3, X, Y, "
+      << "gamma, the free eps; P1, P3 upper triangle row by row, P2, X, Y row-major):\n";
+  std::string line = "*";
+  for (int i = 0; i < nx; ++i) {
+    const std::string item = " " + std::to_string(i + 1) + "=" + lmi.variables.names[static_cast<std::size_t>(i)];
+    if (line.size() + item.size() > 100) {
+      out << line << "\n";
+      line = "*";
+    }
+    line += item;
+  }
+  out << line << "\n";
   out << "* t* = min t = c'y: CSDP's \"Dual objective value\" (CSDP's y is (x, t)), SDPA's objValPrimal (its xVec)\n";
   out << "* blocks:";
   for (std::size_t i = 0; i < s.blocks.size(); ++i) {
