@@ -515,7 +515,9 @@ TEST_F(GainExport, RefusesWhatHasNoCertifiedGains) {
     EXPECT_EQ(r.code, 2) << c.args;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << ": " << r.err;
     // CLI11's usage errors (every subcommand's) add "Run with --help for more information."
-    if (c.says != "h not in") EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    if (c.says != "h not in") {
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    }
     EXPECT_FALSE(std::filesystem::exists(path("out.txt"))) << c.args;
   }
 }
