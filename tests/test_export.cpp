@@ -222,12 +222,14 @@ Numbers expected_numbers(const json& cert) {
   n["eps1"] = cert.at("variables").at("epsilon").at(0).get<double>();
   n["eps2"] = cert.at("variables").at("epsilon").at(1).get<double>();
   const json& p = cert.at("problem");
-  const json& c = p.at("controller");
-  n["k1"] = c.at("k1").get<double>();
-  n["k2"] = c.at("k2").get<double>();
-  for (int i = 0; i < 4; ++i) {
-    n["kb1/" + std::to_string(i)] = c.at("kb1").at(i).get<double>();
-    n["kb2/" + std::to_string(i)] = c.at("kb2").at(i).get<double>();
+  if (p.contains("controller")) {
+    const json& c = p.at("controller");
+    n["k1"] = c.at("k1").get<double>();
+    n["k2"] = c.at("k2").get<double>();
+    for (int i = 0; i < 4; ++i) {
+      n["kb1/" + std::to_string(i)] = c.at("kb1").at(i).get<double>();
+      n["kb2/" + std::to_string(i)] = c.at("kb2").at(i).get<double>();
+    }
   }
   const json& a = p.at("airframe");
   n["mass"] = a.at("mass").get<double>();
@@ -269,7 +271,7 @@ std::string sha256sum(const std::string& dir, const std::string& file) {
 }
 
 class GainExport : public ::testing::Test {
- protected:
+ public:
   static void SetUpTestSuite() {
     char tmpl[] = "/tmp/helisynth-gains-XXXXXX";
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
@@ -279,19 +281,38 @@ class GainExport : public ::testing::Test {
     ASSERT_EQ(a.code, 0) << a.err;
     const Outcome b = shell(dir_, std::string(HELISYNTH_BINARY) + " synth -q " + src + "/problems/aerospace2023.json -o " + dir_ + "/infeasible.json");
     ASSERT_EQ(b.code, 1) << b.err;
+    // No controller, no rate box, gravity left to its default, every eps free (eps1, eps2 solved).
+    std::ofstream(dir_ + "/bare.json") << R"({"name": "no controller", "airframe": {"mass": 3.2, "inertia": [0.04, 0.16, 0.17]},
+      "lmi": {"M1": 0.01, "M2": 0.01, "epsilon": {"min": 0.01, "max": 1000}}})";
+    const Outcome c = shell(dir_, std::string(HELISYNTH_BINARY) + " synth -q " + dir_ + "/bare.json -o " + dir_ + "/bare.cert.json");
+    ASSERT_EQ(c.code, 0) << c.err;
   }
   static void TearDownTestSuite() { std::filesystem::remove_all(dir_); }
 
   static std::string path(const std::string& name) { return dir_ + "/" + name; }
   static Outcome helisynth(const std::string& args) { return shell(dir_, std::string(HELISYNTH_BINARY) + " " + args); }
-  static json certificate() { return json::parse(slurp(path("feasible.json"))); }
+  static json certificate(const std::string& name = "feasible.json") { return json::parse(slurp(path(name))); }
 
   static std::string dir_;
 };
 std::string GainExport::dir_;
 
+// The C header of certificate `name`: compiled, run, every number compared.
+void check_c_header(const std::string& name);
+
 TEST_F(GainExport, CHeaderCompilesAndCarriesEveryNumberExactly) {
-  const Outcome e = helisynth("export " + path("feasible.json") + " --format c -o " + path("gains.h"));
+  check_c_header("feasible.json");
+  check_c_header("bare.cert.json");  // HELISYNTH_GAINS_HAS_CONTROLLER 0, no box arrays
+  // Hexadecimal literals, not decimals, carry the numbers.
+  EXPECT_NE(slurp(path("gains.h")).find("static const double helisynth_L1[4][4] = {\n  {0x1."), std::string::npos);
+  EXPECT_NE(slurp(path("gains.h")).find("#define HELISYNTH_GAINS_HAS_CONTROLLER 0"), std::string::npos);
+}
+
+void check_c_header(const std::string& name) {
+  SCOPED_TRACE(name);
+  const std::string dir_ = GainExport::path("");
+  const auto path = [](const std::string& f) { return GainExport::path(f); };
+  const Outcome e = GainExport::helisynth("export " + path(name) + " --format c -o " + path("gains.h"));
   ASSERT_EQ(e.code, 0) << e.err;
   // A program printing every number with %a, and a second unit that includes the header and
   // uses nothing of it: both under -std=c99 -Wall -Wextra -Werror -pedantic.
@@ -346,28 +367,36 @@ int main(void) {
   Numbers got;
   std::map<std::string, std::string> strings;
   std::istringstream in(r.out);
-  std::string name, value;
-  while (in >> name >> value) {
-    if (name[0] == '@') {
-      strings[name.substr(1)] = value;
+  std::string key, value;
+  while (in >> key >> value) {
+    if (key[0] == '@') {
+      strings[key.substr(1)] = value;
       continue;
     }
     char* end = nullptr;
-    got[name] = std::strtod(value.c_str(), &end);  // %a text, read exactly
+    got[key] = std::strtod(value.c_str(), &end);  // %a text, read exactly
     EXPECT_EQ(*end, '\0') << value;
   }
-  const json cert = certificate();
+  const json cert = GainExport::certificate(name);
   expect_same_numbers(got, expected_numbers(cert), "C header");
   EXPECT_EQ(strings["problem_sha256"], cert.at("problem_sha256").get<std::string>());
-  EXPECT_EQ(strings["certificate_sha256"], sha256sum(dir_, path("feasible.json")));
+  EXPECT_EQ(strings["certificate_sha256"], sha256sum(dir_, path(name)));
   EXPECT_EQ(strings["form"], expected_form(cert));
   EXPECT_EQ(strings["tool"], HELISYNTH_VERSION);
-  // Hexadecimal literals, not decimals, carry the numbers.
-  EXPECT_NE(slurp(path("gains.h")).find("static const double helisynth_L1[4][4] = {\n  {0x1."), std::string::npos);
 }
 
+void check_yaml(const std::string& name);
+
 TEST_F(GainExport, YamlParsesWithPyYamlAndRoundTripsEveryNumber) {
-  const Outcome e = helisynth("export " + path("feasible.json") + " --format yaml -o " + path("gains.yaml"));
+  check_yaml("feasible.json");
+  check_yaml("bare.cert.json");
+}
+
+void check_yaml(const std::string& name) {
+  SCOPED_TRACE(name);
+  const std::string dir_ = GainExport::path("");
+  const auto path = [](const std::string& f) { return GainExport::path(f); };
+  const Outcome e = GainExport::helisynth("export " + path(name) + " --format yaml -o " + path("gains.yaml"));
   ASSERT_EQ(e.code, 0) << e.err;
   // PyYAML's safe_load, then json.dumps (Python's float repr is the shortest round-trip text).
   const Outcome r = shell(dir_, "python3 -c 'import sys, json, yaml; print(json.dumps(yaml.safe_load(open(sys.argv[1]))))' '" +
@@ -387,23 +416,27 @@ TEST_F(GainExport, YamlParsesWithPyYamlAndRoundTripsEveryNumber) {
     for (std::size_t i = 0; i < y.at(g).size(); ++i) vec(std::string(g) + "/" + std::to_string(i), y.at(g)[i]);
   num("eps1", y.at("eps1"));
   num("eps2", y.at("eps2"));
-  num("k1", y.at("controller").at("k1"));
-  num("k2", y.at("controller").at("k2"));
-  vec("kb1", y.at("controller").at("kb1"));
-  vec("kb2", y.at("controller").at("kb2"));
+  const json cert = GainExport::certificate(name);
+  const bool controller = cert.at("problem").contains("controller");
+  EXPECT_EQ(y.at("controller").is_null(), !controller);
+  if (controller) {
+    num("k1", y.at("controller").at("k1"));
+    num("k2", y.at("controller").at("k2"));
+    vec("kb1", y.at("controller").at("kb1"));
+    vec("kb2", y.at("controller").at("kb2"));
+    EXPECT_EQ(y.at("controller").at("law"), cert.at("problem").at("controller").value("law", "blf"));
+  }
   num("mass", y.at("airframe").at("mass"));
   num("gravity", y.at("airframe").at("gravity"));
   vec("inertia", y.at("airframe").at("inertia"));
   if (!y.at("certified_box").at("rates").is_null()) vec("rate_box", y["certified_box"]["rates"]);
   if (!y.at("certified_box").at("attitude").is_null()) vec("attitude_box", y["certified_box"]["attitude"]);
-  const json cert = certificate();
   expect_same_numbers(got, expected_numbers(cert), "YAML");
   EXPECT_EQ(y.at("certificate").at("problem_sha256"), cert.at("problem_sha256"));
-  EXPECT_EQ(y.at("certificate").at("file_sha256"), sha256sum(dir_, path("feasible.json")));
+  EXPECT_EQ(y.at("certificate").at("file_sha256"), sha256sum(dir_, path(name)));
   EXPECT_EQ(y.at("certificate").at("status"), "feasible");
   EXPECT_EQ(y.at("form"), expected_form(cert));
   EXPECT_EQ(y.at("tool_version"), HELISYNTH_VERSION);
-  EXPECT_EQ(y.at("controller").at("law"), cert.at("problem").at("controller").value("law", "blf"));
 }
 
 // A parser for the .m file's plain assignments: name = number | 'text' | [a, b; c, d];
@@ -462,27 +495,37 @@ std::map<std::string, std::vector<std::vector<double>>> parse_matlab(const std::
   return out;
 }
 
+void check_matlab(const std::string& name);
+
 TEST_F(GainExport, MatlabIsPlainAssignmentsOfTheExactNumbers) {
-  const Outcome e = helisynth("export " + path("feasible.json") + " --format matlab -o " + path("gains.m"));
+  check_matlab("feasible.json");
+  check_matlab("bare.cert.json");
+}
+
+void check_matlab(const std::string& name) {
+  SCOPED_TRACE(name);
+  const std::string dir_ = GainExport::path("");
+  const auto path = [](const std::string& f) { return GainExport::path(f); };
+  const Outcome e = GainExport::helisynth("export " + path(name) + " --format matlab -o " + path("gains.m"));
   ASSERT_EQ(e.code, 0) << e.err;
   std::map<std::string, std::string> strings;
   const auto m = parse_matlab(slurp(path("gains.m")), strings);
   Numbers got;
-  for (const auto& [name, rows] : m) {
-    if (name == "n" || name == "certificate_format_version") continue;  // integers, not certificate doubles
-    const bool matrix = name == "L1" || name == "L2";
+  for (const auto& [key, rows] : m) {
+    if (key == "n" || key == "certificate_format_version") continue;  // integers, not certificate doubles
+    const bool matrix = key == "L1" || key == "L2";
     const bool vector = rows.size() == 1 && rows[0].size() > 1;
     for (std::size_t i = 0; i < rows.size(); ++i)
       for (std::size_t j = 0; j < rows[i].size(); ++j)
-        got[matrix   ? name + "/" + std::to_string(i) + "/" + std::to_string(j)
-            : vector ? name + "/" + std::to_string(j)
-                     : name] = rows[i][j];
+        got[matrix   ? key + "/" + std::to_string(i) + "/" + std::to_string(j)
+            : vector ? key + "/" + std::to_string(j)
+                     : key] = rows[i][j];
   }
-  const json cert = certificate();
+  const json cert = GainExport::certificate(name);
   expect_same_numbers(got, expected_numbers(cert), "MATLAB");
   EXPECT_EQ(m.at("n")[0][0], 4.0);
   EXPECT_EQ(strings["problem_sha256"], cert.at("problem_sha256").get<std::string>());
-  EXPECT_EQ(strings["certificate_sha256"], sha256sum(dir_, path("feasible.json")));
+  EXPECT_EQ(strings["certificate_sha256"], sha256sum(dir_, path(name)));
   EXPECT_EQ(strings["form"], expected_form(cert));
 }
 
