@@ -192,7 +192,7 @@ std::string to_c(const GainData& g) {
   o << "#define HELISYNTH_GAINS_HAS_CONTROLLER " << (g.controller ? 1 : 0) << "\n";
   o << "#define HELISYNTH_GAINS_HAS_RATE_BOX " << (g.rates ? 1 : 0) << "\n";
   o << "#define HELISYNTH_GAINS_HAS_ATTITUDE_BOX " << (g.attitude ? 1 : 0) << "\n\n";
-  o << c_scalar("helisynth_t", g.t, "feasp's t at the certified point (< 0)");
+  o << c_scalar("helisynth_t", g.t, "the certificate's t (feasp's; < 0)");
   o << c_matrix("helisynth_L1", g.L1, "L1 [1/s] = P1^-1 X");
   o << c_matrix("helisynth_L2", g.L2, "L2 [1/s^2] = P3^-1 Y^T");
   o << c_scalar("helisynth_eps1", g.eps1, "eps1, solved (the controller's eps1, MODEL.md 5)");
@@ -246,7 +246,7 @@ std::string to_yaml(const GainData& g) {
   o << "  problem_sha256: " << double_quoted(g.problem_sha256) << "  # the certificate's problem digest\n";
   o << "  problem_name: " << double_quoted(g.problem_name) << "\n";
   o << "  status: feasible\n";
-  o << "  t: " << shortest_decimal(g.t) << "  # feasp's t at the certified point (< 0)\n";
+  o << "  t: " << shortest_decimal(g.t) << "  # the certificate's t (feasp's; < 0)\n";
   o << "form: " << double_quoted(g.form) << "  # LMI form the certificate proves: sound or paper\n";
   o << "n: " << g.L1.rows() << "  # channels\n";
   o << "L1: " << flow(g.L1) << "  # 1/s, P1^-1 X\n";
@@ -302,7 +302,7 @@ std::string to_matlab(const GainData& g) {
   o << "problem_sha256 = " << single_quoted_matlab(g.problem_sha256) << ";  % the certificate's problem digest\n";
   o << "problem_name = " << single_quoted_matlab(g.problem_name) << ";\n";
   o << "form = " << single_quoted_matlab(g.form) << ";  % LMI form the certificate proves: sound or paper\n";
-  o << "t = " << shortest_decimal(g.t) << ";  % feasp's t at the certified point (< 0)\n";
+  o << "t = " << shortest_decimal(g.t) << ";  % the certificate's t (feasp's; < 0)\n";
   o << "n = " << g.L1.rows() << ";  % channels\n";
   o << "L1 = " << m_matrix(g.L1) << ";  % 1/s, P1^-1 X\n";
   o << "L2 = " << m_matrix(g.L2) << ";  % 1/s^2, P3^-1 Y^T\n";
