@@ -93,6 +93,17 @@ std::string read_file_bytes(const std::string& path, std::uintmax_t max_bytes) {
   return text;
 }
 
+Problem problem_of_document(const json& doc) {
+  if (!(doc.is_object() && doc.contains("format") && doc.at("format") == "helisynth-certificate"))
+    return problem_from_json(doc);
+  const Certificate c = certificate_from_json(doc);
+  try {
+    return problem_from_json(c.problem);
+  } catch (const InputError& e) {
+    throw InputError("/problem" + e.path(), e.reason());
+  }
+}
+
 ExternalSolution read_csdp_solution(const std::string& text, const SdpaStructure& s, const std::string& name) {
   if (text.empty()) throw bad(name, "empty file (expected CSDP's solution file: line 1 the vector y)");
   if (text.back() != '\n') throw bad(name, "does not end with a newline: truncated? (CSDP ends every line)");

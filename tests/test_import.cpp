@@ -139,6 +139,11 @@ TEST_F(ImportCli, CsdpPointOfTheCertifiedProblemVerifies) {
   EXPECT_NEAR(t, y[73], 1e-6);
   EXPECT_TRUE(cert.at("gains").is_object());
   EXPECT_TRUE(cert.at("replay").is_object());  // the problem has a scenario: replayed like synth
+  // A certificate as PROBLEM stands for its embedded problem.
+  ASSERT_EQ(helisynth("import synth.json certified.sol --from csdp -o via-cert.json").code, 0);
+  const json via = json::parse(slurp(path("via-cert.json")));
+  EXPECT_EQ(via.at("problem_sha256"), cert.at("problem_sha256"));
+  EXPECT_EQ(via.at("variables"), cert.at("variables"));
 }
 
 // The point CSDP returns with the radius block kept (R = 1e9) has its y_t far from the point's

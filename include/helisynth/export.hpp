@@ -73,6 +73,11 @@ std::string shortest_decimal(double v);
 /// InputError (path "") naming the file otherwise. For the digests of the files read.
 std::string read_file_bytes(const std::string& path, std::uintmax_t max_bytes = std::uintmax_t{256} << 20);
 
+/// The problem of `doc`: a certificate's (recognised by "format": "helisynth-certificate";
+/// read with certificate_from_json, then its embedded problem, errors under "/problem"), or
+/// `doc` read as a problem file. What export --format sdpa and import take.
+Problem problem_of_document(const nlohmann::json& doc);
+
 /// A primal point (and, when the file has one, the dual matrices) read from another solver's
 /// answer to the program of to_sdpa.
 struct ExternalSolution {

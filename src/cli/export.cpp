@@ -37,18 +37,7 @@ int run_export(const ExportOptions& o) {
     throw InputError(e.path(), o.input + ": " + e.reason());
   }
   if (o.format == "sdpa") {
-    // A certificate's embedded problem, or a problem file.
-    Problem problem;
-    if (is_certificate(doc)) {
-      const Certificate c = certificate_from_json(doc);
-      try {
-        problem = problem_from_json(c.problem);
-      } catch (const InputError& e) {
-        throw InputError("/problem" + e.path(), e.reason());
-      }
-    } else {
-      problem = problem_from_json(doc);
-    }
+    const Problem problem = problem_of_document(doc);
     const Lmi lmi = build_lmi(problem.lmi);
     SdpaOptions s;
     if (o.radius) s.radius = SdpaOptions::Radius::Keep;

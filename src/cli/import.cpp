@@ -31,18 +31,7 @@ int run_import(const ImportOptions& o) {
   } catch (const InputError& e) {
     throw InputError(e.path(), o.problem + ": " + e.reason());
   }
-  // A problem file, or a certificate's embedded problem (as export takes either).
-  Problem problem;
-  if (doc.is_object() && doc.contains("format") && doc.at("format") == "helisynth-certificate") {
-    const Certificate c = certificate_from_json(doc);
-    try {
-      problem = problem_from_json(c.problem);
-    } catch (const InputError& e) {
-      throw InputError("/problem" + e.path(), e.reason());
-    }
-  } else {
-    problem = problem_from_json(doc);
-  }
+  const Problem problem = problem_of_document(doc);
   const std::string text = read_file_bytes(o.solution);
   const Lmi lmi = build_lmi(problem.lmi);
   const SdpaStructure s = sdpa_structure(lmi, true);  // the radius block, if any, is the last
