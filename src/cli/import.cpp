@@ -59,6 +59,8 @@ void setup_import(CLI::App& app, Runner& run) {
       "order, with solver {name: \"external\", file_sha256}. Every block's lambda_max is recomputed at x:\n"
       "the certificate claims feasible when t = max over the relaxed blocks < 0 and the eps bounds hold,\n"
       "infeasible when not and the file's dual matrices give sum_k <Z_k, F_k0> > 0, inaccurate otherwise.\n"
+      "A free eps left outside its hard bounds by the solver's tolerance is put on the bound first.\n"
+      "SDPA prints 4 digits unless its parameter file says %+.17e for xPrint and YPrint (docs/GUIDE.md).\n"
       "Exit 0 written (feasible or infeasible claim), 3 written but inaccurate, 2 bad input.");
   sub->add_option("problem", o->problem, "The problem file that was exported (or a certificate: its embedded problem)")
       ->required();
