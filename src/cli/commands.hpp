@@ -38,6 +38,7 @@ void setup_synth(CLI::App& app, Runner& run);
 void setup_verify(CLI::App& app, Runner& run);
 void setup_simulate(CLI::App& app, Runner& run);
 void setup_export(CLI::App& app, Runner& run);
+void setup_import(CLI::App& app, Runner& run);
 void setup_frontier(CLI::App& app, Runner& run);
 void setup_envelope(CLI::App& app, Runner& run);
 void setup_tune(CLI::App& app, Runner& run);
