@@ -108,7 +108,12 @@ FrontierResult find_frontier(const json& doc, const std::vector<std::string>& ke
   FrontierProbe lo = on_grid[first];
   FrontierProbe hi = on_grid[first + 1];
   while (hi.scale - lo.scale > settings.tol * hi.scale) {
-    const FrontierProbe mid = ray.probe(0.5 * (lo.scale + hi.scale));
+    double scale = 0.5 * (lo.scale + hi.scale);
+    if (!std::isfinite(scale)) scale = lo.scale + 0.5 * (hi.scale - lo.scale);
+    // lo and hi adjacent doubles (a tolerance below the spacing of doubles, about 1.1e-16
+    // relative): no scale lies between them, so the bracket is as tight as it can be.
+    if (!(scale > lo.scale && scale < hi.scale)) break;
+    const FrontierProbe mid = ray.probe(scale);
     (feasible(mid) ? lo : hi) = mid;
   }
   result.scale_lo = lo.scale;

@@ -234,6 +234,150 @@ nlohmann::json read_json_file(const std::string& path, const ReadLimits& limits)
   return parse_json_text(read_text_file(path, limits));
 }
 
+namespace {
+
+[[noreturn]] void refuse_lines(const std::string& name, const std::string& why) {
+  throw InputError("", "cannot read " + name + ": " + why);
+}
+
+std::string over_limit(const std::string& size, std::uintmax_t limit) {
+  return size + ", over the limit of " + std::to_string(limit) + " bytes";
+}
+
+}  // namespace
+
+LineReader LineReader::open(const std::string& path, const LineLimits& limits) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) refuse_lines(path, std::strerror(errno));
+  try {
+    LineReader reader = from_fd(fd, path, limits);
+    reader.owns_fd_ = true;
+    return reader;
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+}
+
+LineReader LineReader::from_fd(int fd, const std::string& name, const LineLimits& limits) {
+  struct stat st {};
+  std::string why;
+  if (::fstat(fd, &st) != 0) {
+    why = std::strerror(errno);
+  } else if (S_ISDIR(st.st_mode)) {
+    why = std::strerror(EISDIR);
+  } else if (!S_ISREG(st.st_mode)) {
+    why = "not a regular file (" + file_kind(st.st_mode) + "); give a file";
+  } else if (static_cast<std::uintmax_t>(st.st_size) > limits.max_bytes) {
+    why = over_limit(std::to_string(st.st_size) + " bytes", limits.max_bytes);
+  }
+  if (!why.empty()) {
+    refuse_lines(name, why);
+  }
+  LineReader reader;
+  reader.fd_ = fd;
+  reader.name_ = name;
+  reader.limits_ = limits;
+  return reader;
+}
+
+LineReader LineReader::from_text(std::string text, const std::string& name, const LineLimits& limits) {
+  if (text.size() > limits.max_bytes) refuse_lines(name, over_limit(std::to_string(text.size()) + " bytes", limits.max_bytes));
+  LineReader reader;
+  reader.name_ = name;
+  reader.limits_ = limits;
+  reader.buffer_ = std::move(text);
+  reader.eof_ = true;
+  return reader;
+}
+
+LineReader::LineReader(LineReader&& other) noexcept { *this = std::move(other); }
+
+LineReader& LineReader::operator=(LineReader&& other) noexcept {
+  if (this != &other) {
+    if (owns_fd_ && fd_ >= 0) ::close(fd_);
+    fd_ = std::exchange(other.fd_, -1);
+    owns_fd_ = std::exchange(other.owns_fd_, false);
+    name_ = std::move(other.name_);
+    limits_ = other.limits_;
+    buffer_ = std::move(other.buffer_);
+    start_ = other.start_;
+    offset_ = other.offset_;
+    eof_ = other.eof_;
+    complete_ = other.complete_;
+    number_ = other.number_;
+    complete_bytes_ = other.complete_bytes_;
+  }
+  return *this;
+}
+
+LineReader::~LineReader() {
+  if (owns_fd_ && fd_ >= 0) ::close(fd_);
+}
+
+// Appends the next chunk of the file to buffer_; false at its end.
+bool LineReader::fill() {
+  if (eof_) return false;
+  char chunk[1 << 16];
+  for (;;) {
+    const ssize_t got = ::pread(fd_, chunk, sizeof chunk, static_cast<off_t>(offset_));
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) refuse_lines(name_, std::strerror(errno));
+    if (got == 0) {
+      eof_ = true;
+      return false;
+    }
+    offset_ += static_cast<std::uintmax_t>(got);
+    buffer_.erase(0, start_);
+    start_ = 0;
+    // The file may grow while it is read.
+    if (offset_ > limits_.max_bytes) refuse_lines(name_, over_limit("more than " + std::to_string(limits_.max_bytes) + " bytes", limits_.max_bytes));
+    buffer_.append(chunk, static_cast<std::size_t>(got));
+    return true;
+  }
+}
+
+bool LineReader::next(std::string& line) {
+  std::size_t searched = 0;  // from start_
+  std::size_t eol;
+  while ((eol = buffer_.find('\n', start_ + searched)) == std::string::npos) {
+    searched = buffer_.size() - start_;
+    if (searched > limits_.max_line_bytes) {
+      refuse_lines(name_, "line " + std::to_string(number_ + 1) + " is longer than " +
+                              std::to_string(limits_.max_line_bytes) + " bytes");
+    }
+    if (!fill()) break;
+  }
+  if (eol == std::string::npos) {
+    if (start_ == buffer_.size()) return false;
+    line.assign(buffer_, start_, std::string::npos);
+    buffer_.clear();
+    start_ = 0;
+    complete_ = false;
+  } else {
+    eol -= start_;
+    if (eol > limits_.max_line_bytes) {
+      refuse_lines(name_, "line " + std::to_string(number_ + 1) + " is longer than " +
+                              std::to_string(limits_.max_line_bytes) + " bytes");
+    }
+    line.assign(buffer_, start_, eol);
+    start_ += eol + 1;
+    complete_ = true;
+    complete_bytes_ += eol + 1;
+  }
+  ++number_;
+  return true;
+}
+
+nlohmann::json parse_json_line(const std::string& line, const LineReader& where) {
+  try {
+    return parse_json_text(line);
+  } catch (const InputError& e) {
+    throw InputError("", where.name() + ":" + std::to_string(where.number()) + ": " +
+                             (e.path().empty() ? e.reason() : std::string(e.what())));
+  }
+}
+
 void require_nesting_depth(const nlohmann::json& doc, int max_depth) {
   // Depth-first with an explicit stack of (container, next child) frames.
   struct Frame {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <limits>
 #include <string>
 
 #include <sys/wait.h>
@@ -211,4 +213,33 @@ TEST(FrontierCli, JsonAndExitCodes) {
   const std::string bad = std::string(HELISYNTH_BINARY) + " frontier " + file + " --scale lmi.M9 2> " + out;
   const int status = std::system(bad.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 2);
+}
+
+TEST(FrontierCli, ATolBelowTheSpacingOfDoublesStopsAtOneUlpAndAHugeGridIsRefused) {
+  const std::string file = testing::TempDir() + "frontier_ulp.json";
+  {
+    FILE* f = std::fopen(file.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(closed_form_problem(0.005, 1).dump().c_str(), f);
+    std::fclose(f);
+  }
+  const std::string out = testing::TempDir() + "frontier_ulp_out.json";
+  const std::string cmd =
+      std::string(HELISYNTH_BINARY) + " frontier " + file + " --scale lmi.M2 --tol 1e-17 --json > " + out;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const json r = read_json_file(out);
+  const double lo = r["scale"].get<double>();
+  // No double lies between the ends: the tightest bracket there is.
+  EXPECT_EQ(r["scale_hi"].get<double>(), std::nextafter(lo, std::numeric_limits<double>::infinity()));
+  EXPECT_LE(lo, kM2Star / 0.005);
+  EXPECT_GE(lo, kM2Star / 0.005 * (1 - 1e-7));
+  // The grid's 9 solves and one per halving of the bracket: at most 64 halvings of a double.
+  EXPECT_LT(r["solves"].get<int>(), 9 + 70);
+  const std::string big =
+      std::string(HELISYNTH_BINARY) + " frontier " + file + " --scale lmi.M2 --grid 100000000 2> " + out;
+  EXPECT_EQ(WEXITSTATUS(std::system(big.c_str())), 2);
+  std::ifstream err(out);
+  std::string message;
+  std::getline(err, message);
+  EXPECT_NE(message.find("--max-points"), std::string::npos) << message;
 }

@@ -1,14 +1,20 @@
 // Parameter sweeps: the grid grammar against hand-listed values, dotted keys, records against
 // direct synthesise() calls and the cvxopt reference table, -j 2 against -j 1, --resume,
 // shards + merge against the single sweep, and the CLI's errors.
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -18,10 +24,14 @@
 #include <nlohmann/json.hpp>
 
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"
 #include "helisynth/sweep.hpp"
 #include "helisynth/synthesise.hpp"
+#include "helisynth/worker_pool.hpp"
+#include "json_schema.hpp"
 
 namespace helisynth {
 namespace {
@@ -595,10 +605,12 @@ TEST_F(SweepCli, ShardsMergeIntoTheSingleSweepAndGapsAndDuplicatesAreNamed) {
   const std::vector<std::string> a = lines(slurp(path("merged.csv")));
   const std::vector<std::string> b = lines(slurp(path("all.csv")));
   ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(a[0], b[0]);
-  const std::vector<std::string> columns = parse_csv_line(a[0]);
+  EXPECT_EQ(a[0], b[0]);  // "# {header}": the same sweep
+  EXPECT_EQ(a[0], "# " + lines(slurp(path("all.jsonl")))[0]);
+  EXPECT_EQ(a[1], b[1]);
+  const std::vector<std::string> columns = parse_csv_line(a[1]);
   const auto seconds = std::find(columns.begin(), columns.end(), "seconds") - columns.begin();
-  for (std::size_t i = 1; i < a.size(); ++i) {
+  for (std::size_t i = 2; i < a.size(); ++i) {
     std::vector<std::string> x = parse_csv_line(a[i]), y = parse_csv_line(b[i]);
     x[static_cast<std::size_t>(seconds)] = y[static_cast<std::size_t>(seconds)] = "";
     EXPECT_EQ(x, y) << i;
@@ -610,19 +622,21 @@ TEST_F(SweepCli, ResumeSkipsFinishedPointsDropsATornLineAndRefusesAnotherSweep) 
     const std::string out = path("s" + ext);
     ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + out).code, 0);
     const std::vector<std::string> full = lines(slurp(out));
-    ASSERT_EQ(full.size(), 9u);
+    // The head: the header line (JSON Lines), or "# {header}" and the column names (CSV).
+    const std::size_t head = ext == ".csv" ? 2 : 1;
+    ASSERT_EQ(full.size(), 8u + head);
     // Interrupted after three points, in the middle of the fourth line.
     {
       std::ofstream f(out, std::ios::binary | std::ios::trunc);
-      for (int i = 0; i < 4; ++i) f << full[static_cast<std::size_t>(i)] << "\n";
-      f << full[4].substr(0, 10);
+      for (std::size_t i = 0; i < head + 3; ++i) f << full[i] << "\n";
+      f << full[head + 3].substr(0, 10);
     }
     CliRun r = run("sweep " + kPaper + kGrid + " --resume -o " + out);
     ASSERT_EQ(r.code, 0) << r.err;
     const std::vector<std::string> resumed = lines(slurp(out));
-    ASSERT_EQ(resumed.size(), 9u) << ext;
+    ASSERT_EQ(resumed.size(), 8u + head) << ext;
     // The finished points were not run again: their lines (timings included) are unchanged.
-    for (int i = 0; i < 4; ++i) EXPECT_EQ(resumed[static_cast<std::size_t>(i)], full[static_cast<std::size_t>(i)]);
+    for (std::size_t i = 0; i < head + 3; ++i) EXPECT_EQ(resumed[i], full[i]);
     if (ext == ".jsonl") {
       std::string original;
       for (const std::string& l : full) original += l + "\n";
@@ -661,6 +675,333 @@ TEST_F(SweepCli, CertificatesOfASweepVerifyAsTheRecordsSay) {
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   r = run("verify -q " + path("certs/point-0.cert.json"));
   EXPECT_EQ(r.code, 1) << r.out << r.err;
+}
+
+
+// ------------------------------------------------------------------------------------------
+// The record's schema, the worker pool, the line reader
+
+TEST(SweepRecordSchema, RealRecordsOfEveryKindValidateAndTheStatusNamesAreTheSchemas) {
+  const std::string schema = slurp(source("schemas/sweep-record.schema.json"));
+  // Feasible with a replay that held, feasible with a failed replay, infeasible, and invalid
+  // (k1 = -1) points of problems/certified.json, and an error record.
+  const json base = read_json_file(source("problems/certified.json"));
+  SweepOptions options;
+  options.synthesis.replay = true;
+  const SweepPlan plan(base, Grid({parse_vary("lmi.lipschitz.rates.2=0.25,0.5,1.5"), parse_vary("controller.k1=2,-1")}, false),
+                       options);
+  std::vector<json> records = run_all(plan);
+  records.push_back(plan.failed_record(0, "the worker process running this point died: signal 9 (Killed)"));
+  std::set<std::string> statuses;
+  for (const json& r : records) {
+    valijson::ValidationResults results;
+    EXPECT_TRUE(detail::validate_against_schema(schema.c_str(), r, results)) << r;
+    statuses.insert(r["status"].get<std::string>());
+  }
+  EXPECT_EQ(statuses, (std::set<std::string>{"feasible", "infeasible", "invalid", "error"}));
+  // The schema's status names are exactly the enum's table.
+  const json names = json::parse(schema)["properties"]["status"]["enum"];
+  std::vector<std::string> table;
+  for (const auto& entry : EnumNames<PointStatus>::table) table.emplace_back(entry.second);
+  EXPECT_EQ(names.get<std::vector<std::string>>(), table);
+  // And it bites: an unknown status, a missing field, an extra field.
+  json bad = records[0];
+  bad["status"] = "maybe";
+  valijson::ValidationResults results;
+  EXPECT_FALSE(detail::validate_against_schema(schema.c_str(), bad, results));
+  bad = records[0];
+  bad.erase("newton");
+  EXPECT_FALSE(detail::validate_against_schema(schema.c_str(), bad, results));
+  bad = records[0];
+  bad["extra"] = 1;
+  EXPECT_FALSE(detail::validate_against_schema(schema.c_str(), bad, results));
+}
+
+TEST(SweepRecordSchema, ARecordIsTheSameObjectAsTheHandWrittenOne) {
+  SweepRecord r;
+  r.index = 3;
+  r.values = {{"lmi.M2", 0.25}};
+  r.status = PointStatus::Invalid;
+  r.error = "/lmi/M2: must be >= 0";
+  const json expected = {{"index", 3},      {"values", {{"lmi.M2", 0.25}}}, {"status", "invalid"}, {"t", nullptr},
+                         {"gamma", nullptr}, {"eps", nullptr},     {"M1", nullptr},     {"M2", nullptr},
+                         {"L1_norm", nullptr}, {"L2_norm", nullptr}, {"warm", nullptr}, {"newton", nullptr},
+                         {"seconds", nullptr}, {"error", "/lmi/M2: must be >= 0"}};
+  EXPECT_EQ(to_json(r).dump(), expected.dump());
+  r.with_replay = true;
+  EXPECT_TRUE(to_json(r).contains("replay"));
+  EXPECT_TRUE(to_json(r)["replay"].is_null());
+}
+
+// A job "N" sends N lines "N.i"; "die" kills its own worker; "hang" sleeps past the timeout.
+WorkerPool::Work test_work() {
+  return [](const std::string& job, const WorkerPool::Send& send) {
+    if (job == "die") ::raise(SIGKILL);
+    if (job == "hang") ::sleep(30);
+    for (int i = 0; i < std::stoi(job); ++i) send(job + "." + std::to_string(i));
+  };
+}
+
+TEST(SweepWorkerPool, LinesOfEachJobArriveInOrderAndALostJobIsReportedWithItsCause) {
+  for (const unsigned workers : {1u, 3u}) {
+    std::map<std::size_t, std::vector<std::string>> got;
+    std::map<std::size_t, std::string> lost;
+    if (workers == 1) {
+      // In this process, in order ("die" would kill the test: not submitted).
+      WorkerPool in_process({1u, 0.0}, test_work());
+      for (const std::string j : {"2", "0", "3", "1"}) in_process.submit(j);
+      in_process.run({[&](std::size_t id, const std::string& l) { got[id].push_back(l); },
+                      [&](std::size_t id, const WorkerLoss& loss) { lost[id] = loss.death_text(); }});
+      EXPECT_EQ(got[0], (std::vector<std::string>{"2.0", "2.1"}));
+      EXPECT_EQ(got[2], (std::vector<std::string>{"3.0", "3.1", "3.2"}));
+      EXPECT_EQ(got[3], (std::vector<std::string>{"1.0"}));
+      EXPECT_TRUE(lost.empty());
+      continue;
+    }
+    WorkerPool pool({workers, 0.0}, test_work());
+    for (const std::string j : {"2", "0", "3", "die", "1"}) pool.submit(j);
+    pool.run({[&](std::size_t id, const std::string& l) { got[id].push_back(l); },
+              [&](std::size_t id, const WorkerLoss& loss) {
+                lost[id] = loss.death_text();
+                EXPECT_FALSE(loss.timed_out);
+              }});
+    EXPECT_EQ(got[0], (std::vector<std::string>{"2.0", "2.1"}));
+    EXPECT_EQ(got.count(1), 0u);
+    EXPECT_EQ(got[2], (std::vector<std::string>{"3.0", "3.1", "3.2"}));
+    EXPECT_EQ(got[4], (std::vector<std::string>{"1.0"}));
+    ASSERT_EQ(lost.size(), 1u);
+    EXPECT_EQ(lost[3], "signal 9 (Killed)");
+  }
+  EXPECT_TRUE(child_processes().empty());  // every worker reaped
+}
+
+TEST(SweepWorkerPool, AJobSilentPastTheTimeoutIsKilledAndAHugeTimeoutDoesNotOverflow) {
+  WorkerPool pool({2u, 0.2}, test_work());
+  pool.submit("hang");
+  pool.submit("2");
+  std::vector<std::string> lines;
+  std::vector<bool> timed_out;
+  const auto start = std::chrono::steady_clock::now();
+  pool.run({[&](std::size_t, const std::string& l) { lines.push_back(l); },
+            [&](std::size_t id, const WorkerLoss& loss) {
+              EXPECT_EQ(id, 0u);
+              timed_out.push_back(loss.timed_out);
+            }});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+  EXPECT_EQ(lines, (std::vector<std::string>{"2.0", "2.1"}));
+  EXPECT_EQ(timed_out, (std::vector<bool>{true}));
+  // 1e10 s is 1e19 ns, beyond a 64-bit nanosecond clock: no deadline rather than one in the past.
+  const auto now = std::chrono::steady_clock::now();
+  EXPECT_EQ(deadline_after(now, 1e10), std::chrono::steady_clock::time_point::max());
+  EXPECT_EQ(deadline_after(now, std::numeric_limits<double>::infinity()), std::chrono::steady_clock::time_point::max());
+  EXPECT_EQ(deadline_after(now, 1.5) - now, std::chrono::milliseconds(1500));
+}
+
+TEST(SweepLineReader, LinesTheirEndsAndTheLimits) {
+  LineReader in = LineReader::from_text("a\n\nbc\nd", "t");
+  std::string line;
+  std::vector<std::string> got;
+  std::vector<bool> complete;
+  std::vector<std::uintmax_t> bytes;
+  while (in.next(line)) {
+    got.push_back(line);
+    complete.push_back(in.complete());
+    bytes.push_back(in.complete_bytes());
+  }
+  EXPECT_EQ(got, (std::vector<std::string>{"a", "", "bc", "d"}));
+  EXPECT_EQ(complete, (std::vector<bool>{true, true, true, false}));
+  EXPECT_EQ(bytes, (std::vector<std::uintmax_t>{2, 3, 6, 6}));
+  LineLimits tight;
+  tight.max_line_bytes = 3;
+  LineReader longer = LineReader::from_text("abc\nabcd\n", "t", tight);
+  EXPECT_TRUE(longer.next(line));
+  EXPECT_THROW(longer.next(line), InputError);
+  tight.max_bytes = 4;
+  EXPECT_THROW(LineReader::from_text("abcde", "t", tight), InputError);
+  // Not a regular file: refused at open, before a read could block.
+  const std::string dir = ::testing::TempDir() + "helisynth_lines_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(::mkfifo((dir + "/fifo").c_str(), 0600), 0);
+  EXPECT_THROW(LineReader::open(dir + "/fifo"), InputError);
+  EXPECT_THROW(LineReader::open(dir), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+// ------------------------------------------------------------------------------------------
+// The output file: --resume never changes a file that is not this sweep's, one writer at a
+// time, limits on everything a user or a file can make large
+
+// One file per case, each left byte-identical by a refused --resume.
+TEST_F(SweepCli, ResumeLeavesAFileThatIsNotThisSweepsExactlyAsItWas) {
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + path("mine.jsonl")).code, 0);
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + path("mine.csv")).code, 0);
+  const std::vector<std::string> jl = lines(slurp(path("mine.jsonl")));
+  const std::vector<std::string> cl = lines(slurp(path("mine.csv")));
+  ASSERT_EQ(jl.size(), 9u);
+  ASSERT_EQ(cl.size(), 10u);  // "# header", column names, 8 rows
+  // The same grid on another problem: the same CSV columns, another sweep.
+  json other = read_json_file(kPaper);
+  other["lmi"]["radius"] = 1e6;
+  {
+    std::ofstream f(path("other.json"));
+    f << other.dump();
+  }
+  ASSERT_EQ(run("sweep " + path("other.json") + kGrid + " -o " + path("other.csv")).code, 0);
+  ASSERT_EQ(run("sweep " + path("other.json") + kGrid + " -o " + path("other.jsonl")).code, 0);
+  auto join = [](const std::vector<std::string>& v, std::size_t n) {
+    std::string s;
+    for (std::size_t i = 0; i < n; ++i) s += v[i] + "\n";
+    return s;
+  };
+  std::string dup_csv = join(cl, 4) + cl[3] + "\n";
+  std::string long_index = cl[2];
+  long_index.replace(0, 1, "12345678901234567890123");
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* ext;
+    const char* why;
+  };
+  const std::vector<Case> cases{
+      {"no newline", "a foreign file without a newline", ".jsonl", "no complete sweep header"},
+      {"no newline csv", "x,y", ".csv", "no complete sweep header"},
+      {"another sweep, torn", slurp(path("other.jsonl")).substr(0, 700), ".jsonl", "another sweep"},
+      {"another problem's CSV", slurp(path("other.csv")), ".csv", "another sweep"},
+      {"a CSV without the digest line", join(cl, 10).substr(cl[0].size() + 1), ".csv", "'# {sweep header}'"},
+      {"a garbage record, then a torn one", join(jl, 3) + "{\"index\": \"x\"}\n" + jl[3].substr(0, 9), ".jsonl",
+       ":4: not a record"},
+      {"a duplicated record", join(jl, 4) + jl[2] + "\n", ".jsonl", ":5: index 1 is recorded twice"},
+      {"a duplicated CSV row", dup_csv, ".csv", ":5: index 1 is recorded twice"},
+      {"a 23-digit CSV index", join(cl, 2) + long_index + "\n", ".csv", "12345678901234567890123 outside the grid"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    const std::string out = path("case" + std::to_string(i) + c.ext);
+    {
+      std::ofstream f(out, std::ios::binary);
+      f << c.text;
+    }
+    const CliRun r = run("sweep " + kPaper + kGrid + " --resume -o " + out);
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.why), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(r.err.find("internal error"), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(slurp(out), c.text) << c.name;
+  }
+  // A torn start of this sweep's own header starts over (what an interrupted first write leaves).
+  const std::string torn = path("torn.csv");
+  {
+    std::ofstream f(torn, std::ios::binary);
+    f << cl[0].substr(0, 30);
+  }
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " --resume -o " + torn).code, 0);
+  EXPECT_EQ(lines(slurp(torn)).size(), 10u);
+  EXPECT_EQ(lines(slurp(torn))[0], cl[0]);
+}
+
+TEST_F(SweepCli, ASecondWriterOfTheSameOutputIsRefusedAndTheFirstSweepIsWhole) {
+  // Held by this process: refused before anything is written.
+  const std::string out = path("held.jsonl");
+  {
+    std::ofstream f(out);
+    f << "someone else's\n";
+  }
+  const int fd = ::open(out.c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  CliRun r = run("sweep " + kPaper + kGrid + " -o " + out);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("another process is writing it"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out), "someone else's\n");
+  ::close(fd);
+  // Two sweeps at once: the second is refused, the first writes every record.
+  const std::string both = path("both.jsonl");
+  const std::string grid = " --vary lmi.M1=0.01:0.3:40 --vary lmi.M2=0.01:0.3:25 -j 1";
+  const std::string first = std::string(HELISYNTH_BINARY) + " sweep " + kPaper + grid + " -o " + both +
+                            " 2>" + path("first.err") + " & echo $! >" + path("first.pid");
+  ASSERT_EQ(std::system(first.c_str()), 0);
+  for (int i = 0; i < 200 && lines(slurp(both)).size() < 2; ++i) ::usleep(20000);
+  ASSERT_GE(lines(slurp(both)).size(), 2u) << "the first sweep did not start";
+  r = run("sweep " + kPaper + grid + " -o " + both);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("another process is writing it"), std::string::npos) << r.err;
+  const pid_t pid = static_cast<pid_t>(std::stol(slurp(path("first.pid"))));
+  while (::kill(pid, 0) == 0) ::usleep(50000);
+  const std::vector<std::string> records = lines(slurp(both));
+  ASSERT_EQ(records.size(), 1001u) << slurp(path("first.err"));
+  for (std::size_t i = 1; i < records.size(); ++i) EXPECT_EQ(json::parse(records[i])["index"].get<std::size_t>(), i - 1);
+}
+
+TEST_F(SweepCli, CertificatesIntoAnUnwritableFolderAreRefusedBeforeAnySolve) {
+  const std::string certs = path("certs");
+  ASSERT_TRUE(std::filesystem::create_directories(certs));
+  std::filesystem::permissions(certs, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec |
+                                          std::filesystem::perms::group_read | std::filesystem::perms::group_exec |
+                                          std::filesystem::perms::others_read | std::filesystem::perms::others_exec);
+  std::filesystem::permissions(dir_, std::filesystem::perms::all);  // stdout and stderr for nobody
+  // root writes anywhere: then run as nobody, for whom the folder (root's, 0555) is read-only.
+  const std::string as = ::geteuid() == 0 ? "setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
+  const std::string cmd = as + HELISYNTH_BINARY + " sweep " + kPaper + kGrid + " --certs " + certs + " >" +
+                          path("o") + " 2>" + path("e");
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2) << slurp(path("e"));
+  EXPECT_NE(slurp(path("e")).find("--certs: cannot write in " + certs), std::string::npos) << slurp(path("e"));
+  EXPECT_EQ(slurp(path("o")), "");
+  EXPECT_TRUE(std::filesystem::is_empty(certs));
+}
+
+TEST_F(SweepCli, GridsFrontierGridsAndMergeHeadersAreBoundedByMaxPoints) {
+  CliRun r = run("sweep " + kPaper + " --vary lmi.M2=0:1:1000000000000 -o " + path("big.jsonl"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--max-points"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("big.jsonl")));
+  // 4 x 3 = 12 points: over a cap of 11, within one of 12.
+  r = run("sweep " + kPaper + " --vary lmi.M1=0:0.3:4 --vary lmi.M2=0.1,0.2,0.3 --check --max-points 11");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("the grid of 12 points is over the limit of 11"), std::string::npos) << r.err;
+  r = run("sweep " + kPaper + " --vary lmi.M1=0:0.3:4 --vary lmi.M2=0.1,0.2,0.3 --check --max-points 12");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("12 points"), std::string::npos) << r.out;
+  r = run("frontier " + kPaper + " --scale lmi.M2 --grid 100000000");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--max-points"), std::string::npos) << r.err;
+
+  // Merge headers: every field checked for its type and range, named in a one-line exit 2.
+  ASSERT_EQ(run("sweep " + kPaper + " --vary lmi.M2=0.1,0.2 -o " + path("s.jsonl")).code, 0);
+  const std::vector<std::string> s = lines(slurp(path("s.jsonl")));
+  const json header = json::parse(s[0]);
+  const std::vector<std::pair<std::string, json>> edits{
+      {"points", 1e10},  {"points", 10000000000ULL}, {"points", -1},   {"points", "2"},
+      {"points", 3},     {"zip", "no"},              {"shard", "0/1"}, {"shard", json::array({1, 1})},
+      {"axes", json::object()}, {"sweep_sha256", 7}, {"warm_block", 0}, {"helisynth_sweep", 2}};
+  for (const auto& [field, value] : edits) {
+    json h = header;
+    h[field] = value;
+    {
+      std::ofstream f(path("bad.jsonl"));
+      f << h.dump() << "\n" << s[1] << "\n" << s[2] << "\n";
+    }
+    r = run("merge " + path("bad.jsonl"));
+    EXPECT_EQ(r.code, 2) << field << " = " << value << ": " << r.err;
+    EXPECT_NE(r.err.find("field \"" + field + "\""), std::string::npos) << field << " = " << value << ": " << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+  }
+  r = run("merge " + path("s.jsonl") + " --max-points 1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--max-points"), std::string::npos) << r.err;
+  EXPECT_EQ(run("merge " + path("s.jsonl") + " --max-points 2").code, 0);
+}
+
+TEST_F(SweepCli, AHugeTimeoutChangesNoRecord) {
+  ASSERT_EQ(run("sweep " + kPaper + kGrid + " -o " + path("plain.jsonl")).code, 0);
+  const CliRun r = run("sweep " + kPaper + kGrid + " --timeout 1e10 -o " + path("long.jsonl"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(stable_lines(slurp(path("long.jsonl"))).size(), 9u);
+  // The timeout is part of the sweep's identity (header), the records are the same.
+  std::vector<std::string> a = stable_lines(slurp(path("plain.jsonl"))), b = stable_lines(slurp(path("long.jsonl")));
+  a.erase(a.begin());
+  b.erase(b.begin());
+  EXPECT_EQ(a, b);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include "helisynth/frontier.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"
+#include "helisynth/sweep_grid.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -23,6 +24,7 @@ struct FrontierOptions {
   std::vector<std::string> keys;
   std::vector<std::string> set;  // KEY=VALUE edits applied before the ray
   FrontierSettings settings;
+  std::size_t max_points = kDefaultMaxPoints;
   bool json = false;
 };
 
@@ -60,6 +62,9 @@ std::string value_text(const nlohmann::json& v) {
 }
 
 int run_frontier(const FrontierOptions& o) {
+  if (o.settings.grid > 0 && static_cast<std::size_t>(o.settings.grid) > o.max_points) {
+    throw InputError("", "--grid: " + over_max_points("a coarse grid", static_cast<std::size_t>(o.settings.grid), o.max_points));
+  }
   nlohmann::json doc = load_problem_file(o.problem).document;
   for (const std::string& assignment : o.set) apply_set(doc, assignment);
   const auto start = std::chrono::steady_clock::now();
@@ -130,11 +135,17 @@ void setup_frontier(CLI::App& app, Runner& run) {
   sub->add_option("--set", o->set, "KEY=VALUE: set a number (an array: every element) before scaling; repeatable");
   sub->add_option("--lo", o->settings.lo, "Lower end of the bracket (feasible there)")->capture_default_str();
   sub->add_option("--hi", o->settings.hi, "Upper end of the bracket (not feasible there)")->capture_default_str();
-  sub->add_option("--tol", o->settings.tol, "Relative width of the final bracket: stop when hi - lo <= tol * hi")
+  sub->add_option("--tol", o->settings.tol,
+                  "Relative width of the final bracket: stop when hi - lo <= tol * hi, or when lo and hi are\n"
+                  "adjacent doubles (a tol below about 1.1e-16 stops there)")
       ->capture_default_str();
   sub->add_option("--grid", o->settings.grid,
-                  "Points of the coarse monotonicity grid (geometric if lo > 0, else linear)")
+                  "Points of the coarse monotonicity grid (geometric if lo > 0, else linear), at most --max-points")
       ->capture_default_str();
+  sub->add_option("--max-points", o->max_points,
+                  "Refuse a --grid of more points than this (one solve each); raise it explicitly")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--json", o->json,
                 "Print {\"scale\",\"scale_hi\",\"values\",\"t_lo\",\"t_hi\",\"solves\",\"inaccurate\",\"monotone\","
                 "\"sign_changes\",\"seconds\"} on stdout");

@@ -13,19 +13,17 @@ namespace {
 struct MergeOptions {
   std::vector<std::string> shards;
   std::string output;
+  std::size_t max_points = kDefaultMaxPoints;
 };
 
 int run_merge(const MergeOptions& o) {
-  const Merged merged = merge_shards(o.shards);
+  const Merged merged = merge_shards(o.shards, o.max_points);
   const bool csv = o.output.size() >= 4 && o.output.compare(o.output.size() - 4, 4, ".csv") == 0;
-  std::string text;
+  std::string text = file_head(merged.header, csv);
   if (csv) {
     const std::vector<std::string> columns = csv_columns(merged.header);
-    for (std::size_t c = 0; c < columns.size(); ++c) text += (c ? "," : "") + csv_field(columns[c]);
-    text += "\n";
     for (const std::string& line : merged.records) text += csv_line(nlohmann::json::parse(line), columns);
   } else {
-    text = merged.header.dump() + "\n";
     for (const std::string& line : merged.records) text += line + "\n";
   }
   if (o.output.empty()) {
@@ -44,10 +42,14 @@ void setup_merge(CLI::App& app, Runner& run) {
       "merge",
       "Join the JSON Lines outputs of the shards of one sweep (sweep --shard I/N) into grid order. They must be\n"
       "of the same sweep and hold every index exactly once; a gap or a duplicate is an error naming the indices.\n"
-      "Exit: 0 merged, 2 a gap, a duplicate, another sweep's file, or bad usage.");
+      "Exit: 0 merged, 2 a gap, a duplicate, another sweep's file, a malformed header, or bad usage.");
   sub->add_option("shards", o->shards, "Shard outputs (JSON Lines with their header line)")->required();
   sub->add_option("-o,--output", o->output,
                   "Merged file, written atomically (.csv: CSV; else JSON Lines); default stdout");
+  sub->add_option("--max-points", o->max_points,
+                  "Refuse a header claiming more points than this; raise it explicitly for a larger sweep")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->callback([o, &run]() { run = [o]() { return run_merge(*o); }; });
 }
 

@@ -1,5 +1,6 @@
 // helisynth sweep: a parameter study, one record per grid point, streamed in grid order.
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -8,7 +9,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -19,6 +19,7 @@
 #include "commands.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sweep.hpp"
 
@@ -40,6 +41,7 @@ struct SweepCliOptions {
   std::string certs;
   std::size_t warm_block = SweepOptions{}.warm_block;
   double timeout = 0.0;
+  std::size_t max_points = kDefaultMaxPoints;
   std::optional<Objective> objective;
   SolverSettings solver;
 };
@@ -85,86 +87,63 @@ class LineWriter {
   std::string name_;
 };
 
-std::string read_all(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("", "cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+// --certs: the folder exists and takes a file, before any solve (else every solved point would
+// become an error record).
+void prepare_certs_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError("", "--certs: cannot create " + dir + ": " + ec.message());
+  std::string probe = dir + "/.helisynth-probe-XXXXXX";
+  const int fd = ::mkstemp(probe.data());
+  if (fd < 0) throw InputError("", "--certs: cannot write in " + dir + ": " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
-// --resume: the indices already in `path`, after checking that it is this sweep's output and
-// cutting a torn last line. A file without even a complete first line starts over.
-std::set<std::size_t> resume_indices(const std::string& path, const SweepPlan& plan, bool csv, bool* fresh) {
-  std::set<std::size_t> done;
-  *fresh = true;
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return done;
-  const std::string text = read_all(path);
-  const auto last_newline = text.rfind('\n');
-  if (last_newline == std::string::npos) return done;  // not even a header: start over
-  if (last_newline + 1 != text.size()) std::filesystem::resize_file(path, last_newline + 1);
-  *fresh = false;
-
-  const json header = plan.header();
-  const std::vector<std::string> columns = csv_columns(header);
-  const std::vector<std::size_t> mine = plan.indices();
-  const std::set<std::size_t> shard(mine.begin(), mine.end());
-  std::istringstream in(text.substr(0, last_newline + 1));
-  std::string line;
-  std::size_t number = 0;
-  auto fail = [&](const std::string& why) {
-    throw InputError("", "--resume: " + path + ":" + std::to_string(number) + ": " + why);
-  };
-  while (std::getline(in, line)) {
-    ++number;
-    if (number == 1) {
-      if (csv) {
-        std::string expected;
-        for (std::size_t c = 0; c < columns.size(); ++c) expected += (c ? "," : "") + csv_field(columns[c]);
-        if (line != expected) fail("not the CSV header of this sweep (other keys or options)");
-      } else {
-        json j = json::parse(line, nullptr, false);
-        if (j.is_discarded() || !j.is_object() || !j.contains("sweep_sha256")) fail("no sweep header");
-        if (j.at("sweep_sha256") != header.at("sweep_sha256")) {
-          fail("the output of another sweep (other problem, grid or options: sweep_sha256 differs)");
-        }
-        if (j.value("shard", json()) != header.at("shard")) fail("the output of another shard");
-      }
-      continue;
-    }
-    std::size_t index = 0;
-    std::vector<json> values;
-    if (csv) {
-      const std::vector<std::string> fields = parse_csv_line(line);
-      if (fields.size() != columns.size() || fields[0].empty() ||
-          fields[0].find_first_not_of("0123456789") != std::string::npos) {
-        fail("not a record of this sweep");
-      }
-      index = std::stoul(fields[0]);
-      if (index >= plan.grid().size()) fail("index outside the grid");
-      const std::vector<json> expected = plan.grid().point(index);
-      for (std::size_t a = 0; a < expected.size(); ++a) {
-        if (parse_csv_line(csv_field(expected[a]))[0] != fields[1 + a]) fail("values differ from the grid's point " + fields[0]);
-      }
-    } else {
-      const json j = json::parse(line, nullptr, false);
-      if (j.is_discarded() || !j.is_object() || !j.contains("index") || !j.at("index").is_number_unsigned()) {
-        fail("not a record");
-      }
-      index = j.at("index").get<std::size_t>();
-      if (index >= plan.grid().size()) fail("index outside the grid");
-      const std::vector<json> expected = plan.grid().point(index);
-      for (std::size_t a = 0; a < expected.size(); ++a) {
-        if (j.at("values").value(plan.grid().axes()[a].key, json()) != expected[a]) {
-          fail("values differ from the grid's point " + std::to_string(index));
-        }
-      }
-    }
-    if (!shard.count(index)) fail("index " + std::to_string(index) + " is not in this shard");
-    done.insert(index);
+// The output: stdout, a device or FIFO written as it is, or a regular file locked against a
+// second writer (flock), checked by --resume before it is changed, then cut to what is kept.
+// `done`: the indices --resume found.
+std::unique_ptr<LineWriter> open_output(const SweepCliOptions& o, const SweepPlan& plan, bool csv,
+                                        std::set<std::size_t>& done) {
+  const std::string head = file_head(plan.header(), csv);
+  if (o.output.empty()) {
+    auto out = std::make_unique<LineWriter>(STDOUT_FILENO, "stdout");
+    out->write(head);
+    return out;
   }
-  return done;
+  const std::string& path = o.output;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    if (o.resume) throw InputError("", "--resume: " + path + " is not a regular file");
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
+    auto out = std::make_unique<LineWriter>(fd, path);
+    out->write(head);
+    return out;
+  }
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOCTTY, 0644);
+  if (fd < 0) throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
+  auto out = std::make_unique<LineWriter>(fd, path);  // closes fd on a throw
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    throw InputError("", "-o " + path + ": " +
+                             (errno == EWOULDBLOCK ? std::string("another process is writing it (a second sweep on one output?)")
+                                                   : std::string("cannot lock it: ") + std::strerror(errno)) +
+                             "; the file is left as it is");
+  }
+  bool fresh = true;
+  std::uintmax_t keep = 0;
+  if (o.resume) {
+    LineReader in = LineReader::from_fd(fd, path);
+    ResumeScan scan = scan_for_resume(in, plan, csv);
+    fresh = scan.fresh;
+    keep = fresh ? 0 : scan.keep_bytes;
+    done = std::move(scan.done);
+  }
+  if (::ftruncate(fd, static_cast<off_t>(keep)) != 0 || ::lseek(fd, 0, SEEK_END) < 0) {
+    throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
+  }
+  if (fresh) out->write(head);
+  return out;
 }
 
 // Points done/total, rate, ETA and failures on one terminal line, at most ten times a second.
@@ -211,7 +190,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   if (o.resume && o.output.empty()) throw InputError("", "--resume needs -o OUT (the file to resume)");
 
   std::vector<Axis> axes;
-  for (const std::string& v : o.vary) axes.push_back(parse_vary(v));
+  for (const std::string& v : o.vary) axes.push_back(parse_vary(v, o.max_points));
   SweepOptions options;
   options.synthesis.objective = o.objective;
   options.synthesis.solver = o.solver;
@@ -221,7 +200,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   options.certs_dir = o.certs;
   options.warm_block = o.warm_block;
   options.timeout = o.timeout;
-  const SweepPlan plan(base, Grid(std::move(axes), o.zip), options);
+  const SweepPlan plan(base, Grid(std::move(axes), o.zip, o.max_points), options);
 
   // Points are loaded, before any solve, until one is valid: a key or value that no point
   // accepts is a usage error. The rest are loaded once, by the workers (--check loads them all
@@ -249,35 +228,10 @@ int run_sweep_command(const SweepCliOptions& o) {
   }
 
   const bool csv = ends_with(o.output, ".csv");
-  const json header = plan.header();
-  const std::vector<std::string> columns = csv_columns(header);
-  bool fresh = true;
+  const std::vector<std::string> columns = csv_columns(plan.header());
+  if (!o.certs.empty()) prepare_certs_dir(o.certs);
   std::set<std::size_t> done;
-  if (o.resume) done = resume_indices(o.output, plan, csv, &fresh);
-  if (!o.certs.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.certs, ec);
-    if (ec) throw InputError("", "--certs: cannot create " + o.certs + ": " + ec.message());
-  }
-
-  std::unique_ptr<LineWriter> out;
-  if (o.output.empty()) {
-    out = std::make_unique<LineWriter>(STDOUT_FILENO, "stdout");
-  } else {
-    const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (fresh ? O_TRUNC : O_APPEND);
-    const int fd = ::open(o.output.c_str(), flags, 0644);
-    if (fd < 0) throw InputError("", "cannot write " + o.output + ": " + std::strerror(errno));
-    out = std::make_unique<LineWriter>(fd, o.output);
-  }
-  if (fresh) {
-    if (csv) {
-      std::string row;
-      for (std::size_t c = 0; c < columns.size(); ++c) row += (c ? "," : "") + csv_field(columns[c]);
-      out->write(row + "\n");
-    } else {
-      out->write(header.dump() + "\n");
-    }
-  }
+  const std::unique_ptr<LineWriter> out = open_output(o, plan, csv, done);
 
   std::vector<std::size_t> todo;
   for (const std::size_t i : mine) {
@@ -312,7 +266,9 @@ void setup_sweep(CLI::App& app, Runner& run) {
       "Synthesise (and replay) PROBLEM at every point of a grid of substitutions and write one record per\n"
       "point (JSON Lines with a header line, or CSV), in grid order whatever -j is, as points complete.\n"
       "  helisynth sweep problems/aerospace2023.json --vary lmi.M1=0:0.3:7 --vary lmi.M2=log:0.001:0.3:12 -o s.jsonl\n"
-      "Exit: 0 when every point has its record (point failures are records), 2 bad input or usage.");
+      "Exit: 0 when every point has its record (point failures are records), 2 bad input or usage (an output\n"
+      "another sweep is writing, a --resume file that is not this sweep's, --certs that cannot be written,\n"
+      "a grid over --max-points).");
   sub->add_option("problem", o->problem, "Base problem file (schemas/problem.schema.json)")->required();
   sub->add_option("--vary", o->vary,
                   "KEY=SPEC, repeatable. KEY: dotted path into the problem (lmi.M2, airframe.inertia.0,\n"
@@ -326,7 +282,11 @@ void setup_sweep(CLI::App& app, Runner& run) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--shard", o->shard, "I/N: run only the points with index % N == I (merge joins the shards)");
   sub->add_option("-o,--output", o->output, "Output file (.csv: CSV; else JSON Lines); default stdout");
-  sub->add_flag("--resume", o->resume, "Skip the points already in OUT (which must be this sweep's output)");
+  sub->add_flag("--resume", o->resume,
+                "Skip the points already in OUT. OUT is read and checked first (its header's sweep digest\n"
+                "and shard, every record); a file that is not this sweep's output is refused and left as it\n"
+                "is. Then a torn last line is cut and the missing points are appended. One sweep at a time\n"
+                "writes an -o file (a lock: a second is refused)");
   sub->add_flag("--check", o->check, "Check the keys and load every point, print the point count, solve nothing");
   sub->add_option("--warm-block", o->warm_block,
                   "K: each row of the last axis in blocks of K points; a block's first point is solved cold\n"
@@ -336,6 +296,11 @@ void setup_sweep(CLI::App& app, Runner& run) {
   sub->add_option("--timeout", o->timeout,
                   "SECONDS: a point whose solve runs longer is killed and recorded as an error (wall time:\n"
                   "such a record depends on the machine and its load); default: no limit")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--max-points", o->max_points,
+                  "Refuse a grid of more points than this (a typo in a count would otherwise allocate and\n"
+                  "run for days); raise it explicitly for a larger study")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--certs", o->certs, "Folder for each solved point's certificate (point-<index>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
