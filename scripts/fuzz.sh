@@ -15,10 +15,10 @@ if [ ! -f build-fuzz/CMakeCache.txt ]; then
   CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DHELISYNTH_FUZZ=ON -DBUILD_TESTING=OFF -DHELISYNTH_BUILD_BENCH=OFF >/dev/null
 fi
-cmake --build build-fuzz -j "$jobs" --target fuzz_problem fuzz_certificate fuzz_verify
+cmake --build build-fuzz -j "$jobs" --target fuzz_problem fuzz_certificate fuzz_verify fuzz_sweep_merge fuzz_sweep_resume
 
 status=0
-for target in problem certificate verify; do
+for target in problem certificate verify sweep_merge sweep_resume; do
   corpus="build-fuzz/corpus/$target"
   artifacts="build-fuzz/artifacts/$target"
   mkdir -p "$corpus" "$artifacts"

@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcli11-dev nlohmann-json3-dev
   libvalijson-dev libopenblas0-serial liblapack-dev libboost-dev libssl-dev
   libgtest-dev libbenchmark-dev libxml2-utils
-  python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt
+  python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt python3-yaml python3-sympy
   coinor-csdp sdpa
   slurm-wlm munge parallel
 )

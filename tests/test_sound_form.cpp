@@ -4,9 +4,12 @@
 // block assembly, the verifier's rejections of tampered sound certificates, version-1
 // certificates, the replay's attitude box, and V3(t) <= V3(0) exp(-2 alpha t) along a replay.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -507,6 +510,113 @@ TEST(SoundReference, LargestScaleBracketsTheReferenceFrontiers) {
     ++checked;
   }
   EXPECT_EQ(checked, 4);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Through the binary: synth's exit 4 and its recovery hint, envelope.
+
+int run_cli(const std::string& args) {
+  const int status = std::system((std::string(HELISYNTH_BINARY) + " " + args).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string temp(const std::string& name) { return ::testing::TempDir() + "/test_sound_form_" + name; }
+
+std::string slurp(const std::string& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write(const std::string& file, const json& doc) { std::ofstream(file) << doc.dump(2); }
+
+json bundled(const std::string& name) {
+  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + name);
+  return json::parse(in);
+}
+
+// certified.json's replay peaks at |r| = 0.300 rad/s (its description): with the rate box
+// halved (0.25 on r) the LMI only gets easier (M2 shrinks) and the replay leaves the box.
+TEST(SynthCli, FeasibleLmiWithAFailedReplayExitsFourAndKeepsTheCertificate) {
+  json doc = bundled("certified.json");
+  doc["lmi"]["lipschitz"]["rates"] = {0.175, 0.15, 0.25};
+  const std::string problem = temp("halved.json"), cert = temp("halved.cert.json"), out = temp("halved.out"),
+                    log = temp("halved.log");
+  write(problem, doc);
+  std::remove(cert.c_str());
+  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 4);
+  const json summary = json::parse(slurp(out));
+  EXPECT_EQ(summary.at("status"), "feasible");
+  EXPECT_LT(summary.at("t").get<double>(), 0.0);
+  ASSERT_TRUE(summary.at("replay").is_object());
+  EXPECT_EQ(summary.at("replay").at("constraints_held"), false);
+  EXPECT_EQ(summary.at("replay").at("failure").at("kind"), "domain");
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("left the certified domain"), std::string::npos) << text;
+  EXPECT_NE(text.find("exit 4"), std::string::npos) << text;
+  EXPECT_EQ(text.find("stayed in the"), std::string::npos) << text;
+  // The certificate is written for inspection, and verify rejects it.
+  EXPECT_EQ(json::parse(slurp(cert)).at("status"), "feasible");
+  EXPECT_EQ(run_cli("verify " + cert + " -q"), 1);
+  // -q: silent, same exit code.
+  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " -q 2> " + log), 4);
+  EXPECT_EQ(slurp(log), "");
+}
+
+// The attitude hint against the reference frontier (reference_forms.json: the largest uniform
+// attitude box for certified.json's rates is in [0.0403629, 0.0403637] rad).
+TEST(SynthCli, InfeasibleDomainProblemGetsTheLargestBoxesOfItsShape) {
+  json doc = bundled("certified.json");
+  const json free = {{"min", 0.01}, {"max", 1000}};
+  doc["lmi"]["lipschitz"]["attitude"] = {0.1, 0.1};
+  doc["lmi"]["epsilon"] = {1, 1, free, free, free, free, free, free};
+  const std::string problem = temp("hint.json"), cert = temp("hint.cert.json"), out = temp("hint.out"),
+                    log = temp("hint.log");
+  write(problem, doc);
+  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
+  const json hint = json::parse(slurp(out)).at("hint");
+  const double attitude = hint.at("attitude").at("values").at(0).get<double>();
+  EXPECT_GE(attitude, 0.0403629 * (1 - 1e-3));  // bisection to 1e-3 relative
+  EXPECT_LE(attitude, 0.0403637);
+  const double rates = hint.at("rates").at("scale").get<double>();
+  EXPECT_GT(rates, 0.0);
+  EXPECT_LT(rates, 1.0);
+  EXPECT_LT(hint.at("rates").at("t").get<double>(), 0.0);
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("hint: the largest certifiable attitude box of this shape (rate box fixed)"), std::string::npos) << text;
+  EXPECT_NE(text.find("hint: the largest certifiable rate box of this shape (attitude box fixed)"), std::string::npos) << text;
+  // With eps at most 100 no attitude box is certifiable (reference: t* = 0.1449 at 0.001 rad).
+  const json tight = {{"min", 0.01}, {"max", 100}};
+  doc["lmi"]["epsilon"] = {1, 1, tight, tight, tight, tight, tight, tight};
+  write(problem, doc);
+  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
+  EXPECT_TRUE(json::parse(slurp(out)).at("hint").at("attitude").at("scale").is_null());
+  EXPECT_NE(slurp(log).find("hint: no attitude box of this shape is certifiable"), std::string::npos);
+}
+
+// near-hover.json's attitude box is 0.1 rad; the reference's largest uniform rate box with that
+// attitude box is in [0.2564739, 0.2564748] rad/s, i.e. rate scale 1.28237 of 0.2 rad/s. Just
+// inside it the largest attitude scale is above 1, just outside below 1.
+TEST(EnvelopeCli, CrossesTheReferenceRateFrontierAtTheProblemsAttitudeBox) {
+  const std::string out = temp("envelope.jsonl");
+  ASSERT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 1.28:1.285:2 --tol 1e-4 -q -o " + out), 0);
+  std::istringstream lines(slurp(out));
+  std::vector<json> records;
+  for (std::string line; std::getline(lines, line);) records.push_back(json::parse(line));
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].at("rates_scale"), 1.28);
+  EXPECT_GT(records[0].at("attitude_scale_lo").get<double>(), 1.0);
+  EXPECT_LT(records[1].at("attitude_scale_hi").get<double>(), 1.0);
+  EXPECT_NEAR(records[1].at("rates").at(0).get<double>(), 0.257, 1e-12);
+  // Far outside the rate frontier of any attitude box: null attitude fields.
+  ASSERT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 3:3:1 -q -o " + out), 0);
+  const json far = json::parse(slurp(out));
+  EXPECT_TRUE(far.at("attitude").is_null());
+  EXPECT_TRUE(far.at("attitude_scale_lo").is_null());
+  // A paper-form problem has no attitude box to trade: exit 2.
+  EXPECT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/certified.json -q 2> " + temp("env.err")), 2);
+  EXPECT_NE(slurp(temp("env.err")).find("the envelope needs the sound form"), std::string::npos);
 }
 
 }  // namespace

@@ -19,7 +19,9 @@ int main(int argc, char** argv) {
       "  helisynth frontier problems/certified.json --scale lmi.lipschitz.rates   the certified envelope\n"
       "  helisynth envelope problems/near-hover.json --rates 0.25:2:8             rate box vs attitude box\n"
       "  helisynth tune problems/certified.json --params controller.k1 --bounds 1:4 -o tuned.json\n"
-      "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n\n"
+      "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n"
+      "  helisynth export cert.json --format c -o gains.h                          gains for flight code\n"
+      "  helisynth import problems/certified.json lmi.sol --from csdp -o cert.json   another solver's point\n\n"
       "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage,\n"
       "3 inaccurate (synth) or no verdict (simulate), 4 synth: LMI feasible but the replay failed,\n"
       "5 internal error.",

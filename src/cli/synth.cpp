@@ -237,7 +237,8 @@ void setup_synth(CLI::App& app, Runner& run) {
   sub->add_option("-o,--output", o->output, "Certificate to write (default: <problem stem>.cert.json)");
   enum_option<Objective>(sub->add_option_function<Objective>(
       "--objective", [o](const Objective& objective) { o->objective = objective; },
-      "feasibility (t*), max-decay (maximise gamma) or analytic-center; default: the problem's lmi.objective"));
+      "feasibility (t*), max-decay (maximise gamma, the margin of V3' in Theorem 1: not the observer's decay\n"
+      "rate alpha, which is lmi.decay_rate) or analytic-center; default: the problem's lmi.objective"));
   sub->add_flag("--json", o->json, "Print a JSON summary on stdout");
   sub->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");
