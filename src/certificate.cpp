@@ -1,14 +1,6 @@
-// Certificate <-> JSON (schemas/certificate.schema.json), and atomic file output.
+// Certificate <-> JSON (schemas/certificate.schema.json). write_file_atomically is in
+// temp_file_guard.cpp, with the output policy of every writer.
 #include "helisynth/certificate.hpp"
-
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <optional>
-#include <random>
-
-#include <fcntl.h>
-#include <unistd.h>
 
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/synthesise.hpp"
@@ -16,7 +8,6 @@
 #include "helisynth/json.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "json_schema.hpp"
-#include "temp_file_guard.hpp"
 
 namespace helisynth {
 namespace {
@@ -47,7 +38,12 @@ Certificate make_certificate(const Problem& problem, const Lmi& lmi, Objective o
   Certificate cert;
   cert.tool_version = HELISYNTH_VERSION;
   cert.problem = problem.document;
-  cert.problem_sha256 = problem_digest(problem.document);
+  // The objective decides how verify checks t, so it is recorded where the digest covers it:
+  // an override (synth --objective) is written into the embedded problem's lmi.objective.
+  if (objective != problem.lmi.objective && cert.problem.contains("lmi") && cert.problem["lmi"].is_object()) {
+    cert.problem["lmi"]["objective"] = objective;
+  }
+  cert.problem_sha256 = problem_digest(cert.problem);
   cert.status = res.status;
   cert.objective = objective;
   cert.t = res.t;
@@ -195,60 +191,6 @@ Certificate certificate_from_json(const json& j) {
 
 Certificate load_certificate_file(const std::string& path, const ReadLimits& limits) {
   return certificate_from_json(read_json_file(path, limits));
-}
-
-// The temporary file is in the target's folder (rename is atomic only within a file system),
-// fsynced before the rename so that a crash cannot leave a renamed but empty file, and removed
-// on failure or on SIGINT/SIGTERM. Every error names the target file.
-void write_file_atomically(const std::string& path, const std::string& text) {
-  const auto fail = [&path](const std::string& what, int error) {
-    return InputError("", "cannot write " + path + ": " + what + std::strerror(error));
-  };
-  const auto slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
-  std::random_device rd;
-  std::string tmp;
-  int fd = -1;
-  std::optional<detail::TempFileGuard> guard;
-  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
-    tmp = dir + "/.helisynth-" + std::to_string(getpid()) + "-" + std::to_string(rd()) + ".tmp";
-    guard.reset();
-    guard.emplace(tmp);  // registered before the file exists: no unguarded moment
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && errno != EEXIST) throw fail("", errno);
-  }
-  if (fd < 0) throw fail("", EEXIST);
-  const auto abandon = [&](const std::string& what, int error) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    return fail(what, error);
-  };
-  for (std::size_t done = 0; done < text.size();) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw abandon("", errno);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) throw abandon("fsync: ", errno);
-  if (::close(fd) != 0) {
-    const int error = errno;
-    ::unlink(tmp.c_str());
-    throw fail("", error);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int error = errno;
-    ::unlink(tmp.c_str());
-    throw fail("", error);
-  }
-  // The rename itself is durable once the folder is synced; a failure here loses nothing
-  // written, so it is not an error.
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
 }
 
 }  // namespace helisynth

@@ -553,6 +553,48 @@ std::vector<std::pair<int, double>> empty_domain_witness(const Lmi& lmi) {
   return dual;
 }
 
+// "Infeasible" is a claim about the ball |x|_2 <= R, and the dual is its proof: a dual that
+// certifies a smaller ball (residuals at the rounding floor of a large n, or R near the
+// largest double) decides nothing about R, so the solve is inaccurate and says which radius
+// it does reach. The margin keeps a claim the verifier's rigorous bound (a little below this
+// estimate) could miss from ever being made.
+constexpr double kDualRadiusMargin = 1e-6;
+
+// The radius the verifier can prove from a dual, estimated: c0 / (|r|_2 + e), where e bounds
+// the rounding of r as the verifier counts it (each r_i a sum of products, off by up to about
+// (terms + 2) u sum |Z F| with the coefficients' own rounding). A computed residual that is
+// exactly 0 then still gives a finite radius, as it does in the verifier.
+double provable_radius(const Lmi& lmi, const std::vector<DualBlock>& Z) {
+  if (Z.size() != lmi.blocks.size()) return 0.0;
+  const auto [c0, r] = dual_values(lmi, Z);
+  if (!(c0 > 0.0)) return 0.0;
+  Eigen::VectorXd mass = Eigen::VectorXd::Zero(r.size());
+  Eigen::VectorXd terms = Eigen::VectorXd::Zero(r.size());
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
+    const AffineBlock& b = lmi.blocks[k];
+    for (std::size_t i = 0; i < b.F.size(); ++i) {
+      const auto at = static_cast<Eigen::Index>(i);
+      for (const auto& e : b.F[i]) mass[at] += std::fabs(Z[k].Z(e.row, e.col) * e.value);
+      terms[at] += static_cast<double>(b.F[i].size());
+    }
+  }
+  constexpr double u = 0.5 * std::numeric_limits<double>::epsilon();
+  const double rounding = ((terms.array() + 2.0) * u * mass.array()).matrix().norm();
+  return c0 / std::max(r.norm() + rounding, std::numeric_limits<double>::min());
+}
+
+void require_dual_reaches_radius(const Lmi& lmi, SolveResult& res) {
+  const double R = lmi.params.radius;
+  const double reach = provable_radius(lmi, res.dual);
+  if (reach / R >= 1.0 + kDualRadiusMargin) return;
+  res.status = SolveStatus::Inaccurate;
+  res.info.reason = SolveReason::NumericalFailure;
+  res.info.message = "t* > 0 on the path, but its dual proves infeasibility only within |x|_2 <= " +
+                     detail::sci3(reach) + " (estimated), short of lmi.radius " + detail::sci3(R) +
+                     ": undecided";
+  res.dual.clear();
+}
+
 }  // namespace
 
 namespace {
@@ -601,6 +643,8 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
       res.info.message += " (n = 1 symmetry reduction, lifted to n = " + std::to_string(lmi.variables.n) + ")";
     }
   }
+  // On the full system and the original variables, as the verifier sees the dual.
+  if (res.status == SolveStatus::Infeasible) require_dual_reaches_radius(lmi, res);
   res.gamma = res.x[lmi.variables.gamma];
   res.lambda_max = block_lambda_max(lmi, res.x);
   res.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

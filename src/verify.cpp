@@ -332,7 +332,9 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
     bad = std::to_string(cert.block_names.size()) + " blocks reported, the problem's LMI has " +
           std::to_string(lmi.blocks.size());
   }
-  double t_floor = -kInf;  // proven lower bound on max over relaxed blocks of lambda_max
+  double t_floor = -kInf;   // proven lower bound on max over relaxed blocks of lambda_max
+  double t_ceiling = -kInf; // proven upper bound on it (-inf: a relaxed block's proof failed)
+  bool ceiling_known = true;
   double t_scale = 1.0;
   for (std::size_t k = 0; k < lmi.blocks.size() && bad.empty(); ++k) {
     const AffineBlock& b = lmi.blocks[k];
@@ -343,7 +345,10 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
     }
     const auto it = std::find_if(enc.begin(), enc.end(),
                                  [&b](const auto& e) { return e.first == b.name; });
-    if (it == enc.end()) continue;  // that block's proof failed: already a failed check
+    if (it == enc.end()) {  // that block's proof failed: already a failed check
+      if (b.relaxed) ceiling_known = false;
+      continue;
+    }
     const Enclosure& e = it->second;
     const double reported = cert.lambda_max[k];
     if (!within(reported, e)) {
@@ -352,6 +357,7 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
     }
     if (b.relaxed) {
       t_floor = std::max(t_floor, e.lo);
+      t_ceiling = std::max(t_ceiling, e.hi);
       t_scale = std::max(t_scale, e.scale);
     }
   }
@@ -360,33 +366,61 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
                             detail::sci3(kReportedRtol) + " of the block's largest entry)"
                       : bad);
 
-  // feasp's t bounds every relaxed block from above at the point it was reported for. After
-  // max-decay or analytic-center the point is phase 2's, and t is still phase 1's.
+  // Which point t belongs to is the embedded problem's objective (digest-protected; the
+  // certificate's own label is checked against it in note_unproven). With feasibility, t is
+  // feasp's value at this point and bounds every relaxed block from above. After max-decay or
+  // analytic-center the point is phase 2's and t is phase 1's value at a point the certificate
+  // does not carry: what is provable for any objective is that this point, inside the ball and
+  // the hard bounds, has t* <= max_k lambda_max(F_k), so the dual bound t_lower cannot exceed
+  // the proven upper bound on it.
+  const double tol = kReportedRtol * t_scale;
   std::string t_bad;
   std::string t_text = "t = " + sci6(cert.t);
   if (!(cert.t < 0.0)) {
     t_bad = t_text + " is not < 0, which a feasible claim needs";
-  } else if (cert.objective == Objective::Feasibility) {
-    if (cert.t < t_floor - kReportedRtol * t_scale) {
+  } else if (params.objective == Objective::Feasibility) {
+    if (cert.t < t_floor - tol) {
       t_bad = t_text + " is below the proven max_k lambda_max(F_k) >= " + sci6(t_floor) +
               " of the relaxed blocks: F_k(x) <= t I cannot hold";
     } else {
       t_text += " >= proven max_k lambda_max(F_k) >= " + sci6(t_floor) + " (relaxed blocks)";
     }
   } else {
-    t_text += " < 0 (phase 1's value: the point is the " + std::string(to_string(cert.objective)) +
-              " one, so t is not checked against it)";
+    t_text += " < 0 is phase 1's value at a point the certificate does not carry (the point is the " +
+              std::string(to_string(params.objective)) + " one): not proven beyond t >= t_lower";
   }
   if (t_bad.empty() && !(cert.t_lower <= cert.t)) {
     t_bad = "t_lower = " + sci6(cert.t_lower) + " exceeds t = " + sci6(cert.t);
   }
-  out.add("t", t_bad.empty(),
-          t_bad.empty() ? t_text + "; t_lower = " + sci6(cert.t_lower) +
-                              " (the solver's dual bound on t*) is not proven"
-                        : t_bad);
+  std::string lower_text = "t_lower = " + sci6(cert.t_lower);
+  if (t_bad.empty() && ceiling_known) {
+    if (cert.t_lower > t_ceiling + tol) {
+      t_bad = lower_text + " exceeds the proven max_k lambda_max(F_k) <= " + sci6(t_ceiling) +
+              " of the relaxed blocks at this point, an upper bound on t*: it is no lower bound on t*";
+    } else {
+      lower_text += " <= proven max_k lambda_max(F_k) <= " + sci6(t_ceiling) +
+                    " at this point (t* <= that; that t_lower is a lower bound on t* is not proven)";
+    }
+  } else if (t_bad.empty()) {
+    lower_text += " not checked (a relaxed block's proof failed)";
+  }
+  out.add("t", t_bad.empty(), t_bad.empty() ? t_text + "; " + lower_text : t_bad);
 }
 
-void note_unproven(const Certificate& cert, Checks& out) {
+// The certificate's top-level objective is outside the digest: it must agree with the embedded
+// problem's lmi.objective, which decides how t is checked (a relabelled certificate would
+// otherwise choose a check it passes).
+void note_unproven(const Certificate& cert, const LmiParams& params, Checks& out) {
+  if (cert.objective != params.objective) {
+    out.add("objective", false,
+            "the certificate's objective '" + std::string(to_string(cert.objective)) +
+                "' is not its embedded problem's lmi.objective '" + to_string(params.objective) +
+                "' (the label is outside the digest; synth records an --objective in the embedded problem)");
+    out.add("solver", true,
+            "solver section (engine, iterations, mu, gap, seconds, message) is informational: not "
+            "checked");
+    return;
+  }
   std::string what;
   switch (cert.objective) {
     case Objective::Feasibility:
@@ -402,7 +436,7 @@ void note_unproven(const Certificate& cert, Checks& out) {
   if (cert.status != SolveStatus::Feasible) {
     what = std::string(to_string(cert.objective)) + ": not used by an infeasibility proof";
   }
-  out.add("objective", true, "recorded objective " + what);
+  out.add("objective", true, "recorded objective = the embedded problem's lmi.objective; " + what);
   out.add("solver", true,
           "solver section (engine, iterations, mu, gap, seconds, message) is informational: not "
           "checked");
@@ -429,6 +463,12 @@ std::optional<MatrixXd> solve_symmetric(const MatrixXd& S, const MatrixXd& B) {
 }
 
 void check_gains(const Certificate& cert, double rtol, Checks& out) {
+  if (!(rtol > 0.0 && rtol <= kMaxGainRtol)) {
+    out.add("gains", false,
+            "tolerance " + detail::sci3(rtol) + " is outside (0, " + detail::sci3(kMaxGainRtol) +
+                "]: the gains were not checked");
+    return;
+  }
   const Decision& d = cert.decision;
   const Index n = d.P1.rows();
   const Gains& g = cert.gains;
@@ -788,7 +828,7 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
                 "--require-replay: an infeasible certificate has no gains to replay");
       }
     }
-    note_unproven(cert, out);
+    note_unproven(cert, params, out);
   }
 
   v.checks = out.take();

@@ -5,8 +5,11 @@
 // certificate or from hand computation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,7 +17,10 @@
 #include <vector>
 
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -282,17 +288,27 @@ TEST_F(Hardening, ForgedReportedNumbersRejected) {
             std::string::npos)
       << r.out;
 
-  // max-decay's optimality cannot be checked from one point: labelled, and t (phase 1's) is
-  // then only required to be negative.
+  // Issue 19 item 5: the top-level objective is outside the digest. The review's forgery
+  // relabelled it max-decay (whose t verify used not to check) with t = t_lower = -1e6: the
+  // label must agree with the embedded problem's lmi.objective (feasibility), and t is checked
+  // by the embedded problem's objective, so both fail; the numbers are the honest
+  // certificate's proven margin -0.9497 of M (above).
   cert = good;
   cert["objective"] = "max-decay";
+  cert["t"] = -1e6;
+  cert["t_lower"] = -1e6;
   write("objective.json", cert);
   r = run("verify --no-replay " + path("objective.json"));
-  EXPECT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(line_of(r.out, "  ok    objective").find("max-decay: optimality of gamma = 0.949756 "
-                                                     "is not proven"),
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(line_of(r.out, "  FAIL  objective").find("the certificate's objective 'max-decay' is not its embedded "
+                                                     "problem's lmi.objective 'feasibility'"),
             std::string::npos)
       << r.out;
+  EXPECT_NE(line_of(r.out, "  FAIL  t ").find("t = -1.000000e+06 is below the proven max_k "
+                                              "lambda_max(F_k) >= -9.4975"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("(failed: t, objective)"), std::string::npos) << r.out;
   EXPECT_NE(line_of(r.out, "  ok    solver").find("informational: not checked"),
             std::string::npos);
 
@@ -322,19 +338,108 @@ TEST_F(Hardening, ForgedReportedNumbersRejected) {
 }
 
 // The new checks reject nothing honest: certificates of every objective, with and without a
-// scenario, feasible and infeasible, verify.
+// scenario, feasible and infeasible, verify. synth --objective records the objective in the
+// embedded problem (issue 19 item 5), so the certificate is pinned by the problem file with
+// that lmi.objective: the bundled file itself for its own objective (feasibility).
 TEST_F(Hardening, HonestCertificatesOfEveryObjectiveStillVerify) {
   const std::string dir = std::string(HELISYNTH_SOURCE_DIR) + "/problems/";
   for (const std::string objective : {"feasibility", "max-decay", "analytic-center"}) {
     const CliRun s = run("synth -q --objective " + objective + " " + dir + "default.json -o " +
                          path(objective + ".json"));
     ASSERT_EQ(s.code, 0) << objective << s.err;
-    const CliRun v = run("verify --require-replay --problem " + dir + "default.json " +
+    EXPECT_EQ(read(objective + ".json")["problem"]["lmi"]["objective"], objective);
+    json pinned = bundled("default.json");
+    pinned["lmi"]["objective"] = objective;
+    write(objective + ".problem.json", pinned);
+    const CliRun v = run("verify --require-replay --problem " + path(objective + ".problem.json") + " " +
                          path(objective + ".json"));
     EXPECT_EQ(v.code, 0) << objective << "\n" << v.out;
   }
+  EXPECT_EQ(run("verify -q --problem " + dir + "default.json " + path("feasibility.json")).code, 0);
+  // The bundled file (feasibility) does not pin a max-decay certificate: the digests differ at
+  // /lmi/objective.
+  const CliRun other = run("verify -q --problem " + dir + "default.json " + path("max-decay.json"));
+  EXPECT_EQ(other.code, 1);
+  EXPECT_NE(line_of(other.out, "  FAIL  digest").find("at /lmi/objective"), std::string::npos) << other.out;
   ASSERT_EQ(run("synth -q " + dir + "aerospace2023.json -o " + path("paper.json")).code, 1);
   EXPECT_EQ(run("verify --problem " + dir + "aerospace2023.json " + path("paper.json")).code, 0);
+}
+
+// Issue 19 item 5: the point of a max-decay certificate is phase 2's, and t is phase 1's value
+// at a point the certificate does not carry; what holds for any objective is that this point
+// (in the ball and the hard bounds) bounds t* from above, so a t_lower above its proven
+// max_k lambda_max is no lower bound on t*. The reference is the honest certificate's own
+// reported lambda_max of the relaxed blocks (eigenvalues by another route than the proof).
+TEST_F(Hardening, MaxDecayTLowerCheckedAgainstThePoint) {
+  const std::string dir = std::string(HELISYNTH_SOURCE_DIR) + "/problems/";
+  ASSERT_EQ(run("synth -q --no-replay --objective max-decay " + dir + "default.json -o " + path("decay.json")).code, 0);
+  const json good = read("decay.json");
+  double reported = -1e300;
+  for (const json& b : good["blocks"]) {
+    const std::string name = b["name"];
+    if (name == "M" || name == "P" || name == "P1-eps5" || name == "P3-eps6" || name == "gamma")
+      reported = std::max(reported, b["lambda_max"].get<double>());
+  }
+  ASSERT_LT(reported, -0.9e-4);  // the margin phase 2 keeps: about -1e-4
+  CliRun r = run("verify --no-replay " + path("decay.json"));
+  EXPECT_EQ(r.code, 0) << r.out;
+  const std::string t_line = line_of(r.out, "  ok    t ");
+  const std::string lead = "<= proven max_k lambda_max(F_k) <= ";
+  const std::size_t at = t_line.find(lead);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double ceiling = std::strtod(t_line.c_str() + at + lead.size(), nullptr);
+  EXPECT_NEAR(ceiling, reported, 1e-5 * std::fabs(reported)) << t_line;  // 7 digits printed
+  EXPECT_NE(t_line.find("phase 1's value at a point the certificate does not carry"), std::string::npos) << t_line;
+
+  json cert = good;
+  cert["t"] = -1e-5;
+  cert["t_lower"] = -1e-5;
+  write("forged.json", cert);
+  r = run("verify -q --no-replay " + path("forged.json"));
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(line_of(r.out, "  FAIL  t ").find("t_lower = -1.000000e-05 exceeds the proven max_k lambda_max(F_k) <= "
+                                              "-1.0000"),
+            std::string::npos)
+      << r.out;
+}
+
+// Issue 19 item 4: "infeasible" is a claim about |x|_2 <= lmi.radius that the dual must prove.
+// At radius 1e300 the printed problem's dual reaches about 1e15 only (its residuals sit at the
+// rounding floor): synth says inaccurate (exit 3) with the radius it reaches, never
+// "infeasible". The rigorous prover of verify, a second route, confirms that radius: with
+// lmi.radius a tenth of it, synth decides, and verify's proven radius is at least the one synth
+// printed (synth's estimate is the conservative one).
+TEST_F(Hardening, InfeasibleOnlyWhenTheDualReachesTheRadius) {
+  json p = bundled("aerospace2023.json");
+  p["lmi"]["radius"] = 1e300;
+  write("far.json", p);
+  const CliRun s = run("synth " + path("far.json") + " -o " + path("far.cert.json"));
+  EXPECT_EQ(s.code, 3) << s.err;
+  EXPECT_EQ(s.err.find("infeasible"), std::string::npos) << s.err;
+  EXPECT_NE(s.err.find("  status: inaccurate (numerical-failure)"), std::string::npos) << s.err;
+  const std::string lead = "its dual proves infeasibility only within |x|_2 <= ";
+  const std::size_t at = s.err.find(lead);
+  ASSERT_NE(at, std::string::npos) << s.err;
+  const double reach = std::strtod(s.err.c_str() + at + lead.size(), nullptr);
+  EXPECT_NE(s.err.find("(estimated), short of lmi.radius 1.000e+300: undecided"), std::string::npos) << s.err;
+  EXPECT_GT(reach, 1e12);
+  EXPECT_LT(reach, 1e18);
+  const json cert = read("far.cert.json");
+  EXPECT_EQ(cert["status"], "inaccurate");
+  EXPECT_TRUE(cert["dual"].is_null());
+  EXPECT_EQ(run("verify -q " + path("far.cert.json")).code, 1);
+
+  p["lmi"]["radius"] = reach / 10;
+  write("near.json", p);
+  ASSERT_EQ(run("synth -q " + path("near.json") + " -o " + path("near.cert.json")).code, 1);
+  const CliRun v = run("verify " + path("near.cert.json"));
+  EXPECT_EQ(v.code, 0) << v.out;
+  const std::string dual = line_of(v.out, "  ok    dual");
+  const std::size_t r_at = dual.find("proven radius ");
+  ASSERT_NE(r_at, std::string::npos) << v.out;
+  const double proven = std::strtod(dual.c_str() + r_at + 14, nullptr);
+  EXPECT_GE(proven, reach);
+  EXPECT_LE(proven, 100 * reach);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -479,6 +584,16 @@ TEST_F(Hardening, GainToleranceMustBeFinitePositive) {
     EXPECT_LT(r.err.size(), 200u) << r.err;
   }
   EXPECT_EQ(run("verify -q --gain-rtol 1e-6 " + path("good.json")).code, 0);
+  // Issue 19 item 5: above 1e-6 (the recomputed gains are exact to about 1e-15) the tolerance
+  // would let wrong gains through: 0.5 passed gains 20 % away from P1^-1 X.
+  for (const std::string loose : {"0.5", "1e300", "1.1e-6"}) {
+    const CliRun r = run("verify --gain-rtol " + loose + " " + path("good.json"));
+    EXPECT_EQ(r.code, 2) << loose;
+    EXPECT_NE(r.err.find("--gain-rtol must be at most 1e-6 (the recomputed gains are exact to about 1e-15"),
+              std::string::npos)
+        << loose << ": " << r.err;
+    EXPECT_EQ(r.out, "") << loose;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -545,7 +660,7 @@ TEST_F(Hardening, InterruptedCsvLeavesNothing) {
   bool started = false;
   for (int i = 0; i < 2000 && !started; ++i) {
     for (const auto& e : fs::directory_iterator(dir_))
-      started = started || e.path().filename().string().rfind("run.csv.tmp.", 0) == 0;
+      started = started || e.path().filename().string().rfind(".helisynth-", 0) == 0;
     if (!started) usleep(5000);
   }
   EXPECT_TRUE(started);
@@ -622,6 +737,248 @@ TEST_F(Hardening, JunitReportOneCasePerCertificateOneFailurePerCheck) {
   } else {
     GTEST_SKIP() << "xmllint (libxml2-utils) not installed: schema validation skipped";
   }
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Issue 19 item 1: one output policy for every writer (src/temp_file_guard.hpp). What is at
+// the path decides: a regular file or a new path is written atomically, a symbolic link
+// through to its target (the link kept), a character device or FIFO is streamed to and stays
+// what it was, anything else is exit 2. The devices are made in the test's folder (mknod as
+// root): the machine's own /dev/null is never an output here.
+
+struct Writer {
+  std::string name;
+  std::string args;  // OUT stands for the output path
+};
+
+class Outputs : public Hardening {
+ protected:
+  void SetUp() override {
+    Hardening::SetUp();
+    write("p.json", bundled("default.json"));
+    json shortrun = bundled("default.json");
+    shortrun["scenario"]["horizon"] = 0.5;
+    write("short.json", shortrun);
+    ASSERT_EQ(run("synth -q --no-replay " + path("p.json") + " -o " + path("c.json")).code, 0);
+    ASSERT_EQ(run("sweep " + path("p.json") + " --vary lmi.M2=0.01,0.02 -j 1 -o " + path("s.jsonl")).code, 0);
+    ASSERT_EQ(run("export " + path("p.json") + " -o " + path("reference.dat-s")).code, 0);
+    ASSERT_EQ(fs::create_directory(path("sub")), true);
+  }
+
+  // Every writer of the tool, each with a small input made in SetUp.
+  std::vector<Writer> writers() const {
+    return {{"synth", "synth -q --no-replay " + path("p.json") + " -o OUT"},
+            {"verify --junit", "verify -q --no-replay " + path("c.json") + " --junit OUT"},
+            {"simulate --csv", "simulate " + path("short.json") + " --cert " + path("c.json") + " --csv OUT"},
+            {"export", "export " + path("p.json") + " -o OUT"},
+            {"sweep", "sweep " + path("p.json") + " --vary lmi.M2=0.01,0.02 -j 1 -o OUT"},
+            {"merge", "merge " + path("s.jsonl") + " -o OUT"},
+            {"tune", "tune -q " + path("short.json") +
+                         " --params controller.k1 --bounds 1:2 --max-evals 2 -o OUT --cert " + path("tuned.cert.json")}};
+  }
+
+  static std::string with_output(std::string args, const std::string& out) {
+    args.replace(args.find("OUT"), 3, "'" + out + "'");
+    return args;
+  }
+
+  // Runs `args` with a reader on the FIFO `fifo` copying what it gets to `got` (timeout: a
+  // writer that never opens the FIFO cannot hang the test).
+  CliRun run_with_fifo_reader(const std::string& args, const std::string& fifo, const std::string& got) const {
+    const std::string cmd = "timeout 60 cat '" + fifo + "' >'" + got + "' & r=$!; " + HELISYNTH_BINARY + " " +
+                            args + " >'" + path("stdout") + "' 2>'" + path("stderr") + "'; c=$?; wait $r; exit $c";
+    CliRun r;
+    const int status = std::system(cmd.c_str());
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(path("stdout"));
+    r.err = slurp(path("stderr"));
+    return r;
+  }
+
+  // The folder's entries whose names start with ".helisynth-" (temporary files left behind).
+  static std::vector<std::string> temporaries(const std::string& folder) {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(folder)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind(".helisynth-", 0) == 0) out.push_back(name);
+    }
+    return out;
+  }
+};
+
+struct stat lstat_of(const std::string& p) {
+  struct stat st {};
+  EXPECT_EQ(::lstat(p.c_str(), &st), 0) << p;
+  return st;
+}
+
+TEST_F(Outputs, CharacterDeviceIsStreamedToAndStaysADevice) {
+  const std::string dev = path("null");
+  if (::mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0) {
+    GTEST_SKIP() << "mknod of a character device failed (not root?): " << std::strerror(errno);
+  }
+  for (const Writer& w : writers()) {
+    const CliRun r = run(with_output(w.args, dev));
+    EXPECT_EQ(r.code, 0) << w.name << ": " << r.err;
+    const struct stat st = lstat_of(dev);
+    EXPECT_TRUE(S_ISCHR(st.st_mode)) << w.name << ": the device was replaced";
+    EXPECT_EQ(st.st_rdev, makedev(1, 3)) << w.name;
+    EXPECT_EQ(temporaries(dir_), std::vector<std::string>{}) << w.name;
+  }
+}
+
+TEST_F(Outputs, FifoIsStreamedToAndStaysAFifo) {
+  const std::string fifo = path("fifo");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const Writer& w : writers()) {
+    const std::string got = path("got");
+    const CliRun r = run_with_fifo_reader(with_output(w.args, fifo), fifo, got);
+    EXPECT_EQ(r.code, 0) << w.name << ": " << r.err;
+    EXPECT_TRUE(S_ISFIFO(lstat_of(fifo).st_mode)) << w.name << ": the FIFO was replaced";
+    const std::string text = slurp(got);
+    EXPECT_FALSE(text.empty()) << w.name;
+    EXPECT_EQ(text.back(), '\n') << w.name;
+    EXPECT_EQ(temporaries(dir_), std::vector<std::string>{}) << w.name;
+    if (w.name == "export") {
+      // The same bytes as the export to a regular file (a deterministic writer).
+      EXPECT_EQ(text, slurp(path("reference.dat-s")));
+    } else if (w.name == "synth") {
+      EXPECT_EQ(json::parse(text).at("status"), "feasible");
+    } else if (w.name == "verify --junit") {
+      EXPECT_EQ(text.rfind("<?xml", 0), 0u) << text;
+    } else if (w.name == "simulate --csv") {
+      EXPECT_EQ(text.rfind("t,h,phi,theta,psi,", 0), 0u) << text.substr(0, 80);
+    }
+  }
+}
+
+// A relative link to an existing file in another folder: the file there gets the new content
+// (written atomically in its folder), the link stays a link with the same target.
+TEST_F(Outputs, SymlinkIsWrittenThroughAndKept) {
+  const std::string link = path("link");
+  const std::string real = path("sub/real");
+  ASSERT_EQ(::symlink("sub/real", link.c_str()), 0);
+  for (const Writer& w : writers()) {
+    write_text("sub/real", "old\n");
+    const CliRun r = run(with_output(w.args, link));
+    EXPECT_EQ(r.code, 0) << w.name << ": " << r.err;
+    ASSERT_TRUE(S_ISLNK(lstat_of(link).st_mode)) << w.name << ": the link was replaced";
+    EXPECT_EQ(fs::read_symlink(link).string(), "sub/real") << w.name;
+    EXPECT_TRUE(S_ISREG(lstat_of(real).st_mode)) << w.name;
+    const std::string text = slurp(real);
+    EXPECT_NE(text, "old\n") << w.name;
+    EXPECT_GT(text.size(), 20u) << w.name;
+    EXPECT_EQ(temporaries(dir_), std::vector<std::string>{}) << w.name;
+    EXPECT_EQ(temporaries(path("sub")), std::vector<std::string>{}) << w.name;
+  }
+  // A dangling link: its target is created, the link kept.
+  ASSERT_EQ(::symlink("sub/new.json", path("dangling").c_str()), 0);
+  EXPECT_EQ(run("export " + path("p.json") + " -o " + path("dangling")).code, 0);
+  EXPECT_TRUE(S_ISLNK(lstat_of(path("dangling")).st_mode));
+  EXPECT_EQ(slurp(path("sub/new.json")), slurp(path("reference.dat-s")));
+}
+
+// A regular file is replaced by rename (a new inode: a reader of the old one never sees a
+// partial file) and keeps its mode.
+TEST_F(Outputs, RegularFileReplacedAtomicallyKeepingItsMode) {
+  const std::string out = path("out.dat-s");
+  write_text("out.dat-s", "old\n");
+  ASSERT_EQ(::chmod(out.c_str(), 0640), 0);
+  const ino_t before = lstat_of(out).st_ino;
+  ASSERT_EQ(run("export " + path("p.json") + " -o " + out).code, 0);
+  const struct stat st = lstat_of(out);
+  EXPECT_NE(st.st_ino, before);
+  EXPECT_EQ(st.st_mode & 0777, 0640u);
+  EXPECT_EQ(slurp(out), slurp(path("reference.dat-s")));
+}
+
+// A directory, a block device and a socket are refused with exit 2 and left as they were;
+// every writer names the path.
+TEST_F(Outputs, DirectoryBlockDeviceAndSocketRefused) {
+  struct Target {
+    std::string name, what;
+  };
+  std::vector<Target> targets = {{"adir", "is a directory"}};
+  ASSERT_TRUE(fs::create_directory(path("adir")));
+  // Block major 240 is reserved for local use: no driver, so nothing behind it either way.
+  if (::mknod(path("blk").c_str(), S_IFBLK | 0600, makedev(240, 0)) == 0) targets.push_back({"blk", "is a block device"});
+  const int sock = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  ASSERT_GE(sock, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  const std::string sock_path = path("sock");
+  if (sock_path.size() < sizeof addr.sun_path) {
+    std::strcpy(addr.sun_path, sock_path.c_str());
+    if (::bind(sock, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) targets.push_back({"sock", "is a socket"});
+  }
+  ::close(sock);
+  EXPECT_EQ(targets.size(), 3u) << "mknod or bind failed: fewer targets tested";
+  for (const Target& t : targets) {
+    const mode_t type = lstat_of(path(t.name)).st_mode & S_IFMT;
+    for (const Writer& w : writers()) {
+      const CliRun r = run(with_output(w.args, path(t.name)));
+      EXPECT_EQ(r.code, 2) << w.name << " " << t.name << ": " << r.err;
+      EXPECT_EQ(r.err, "helisynth: error: cannot write " + path(t.name) + ": " + t.what +
+                           "; an output must be a regular file, a new path, a character device or a FIFO\n")
+          << w.name;
+      EXPECT_EQ(lstat_of(path(t.name)).st_mode & S_IFMT, type) << w.name << " " << t.name;
+    }
+  }
+  EXPECT_TRUE(fs::is_empty(path("adir")));
+}
+
+// An output that is one of the command's inputs (the same inode, also through a symbolic or
+// hard link) or another of its outputs: exit 2 before anything is written, the input intact.
+TEST_F(Outputs, OutputThatIsAnInputRefused) {
+  const std::string cert = path("c.json");
+  const std::string problem = path("p.json");
+  const std::string cert_text = slurp(cert);
+  const std::string problem_text = slurp(problem);
+  ASSERT_EQ(::symlink("p.json", path("p.link").c_str()), 0);
+  ASSERT_EQ(::link(problem.c_str(), path("p.hard").c_str()), 0);
+  const std::string tail = ": an output may not replace one of the command's inputs\n";
+  struct Case {
+    std::string args, err;
+  };
+  const std::vector<Case> cases = {
+      {"verify " + cert + " --junit " + cert,
+       "--junit " + cert + " is the same file as certificate " + cert + tail},
+      {"synth " + problem + " -o " + problem, "-o " + problem + " is the same file as problem " + problem + tail},
+      {"synth " + problem + " -o " + path("p.link"),
+       "-o " + path("p.link") + " is the same file as problem " + problem + tail},
+      {"synth " + problem + " -o " + path("p.hard"),
+       "-o " + path("p.hard") + " is the same file as problem " + problem + tail},
+      {"export " + problem + " -o " + problem, "-o " + problem + " is the same file as problem " + problem + tail},
+      {"simulate " + problem + " --cert " + cert + " --csv " + cert,
+       "--csv " + cert + " is the same file as --cert " + cert + tail},
+      {"sweep " + problem + " --vary lmi.M2=0.01 -o " + problem,
+       "-o " + problem + " is the same file as problem " + problem + tail},
+      {"merge " + path("s.jsonl") + " -o " + path("s.jsonl"),
+       "-o " + path("s.jsonl") + " is the same file as shard " + path("s.jsonl") + tail},
+  };
+  const std::string sweep_text = slurp(path("s.jsonl"));
+  for (const Case& c : cases) {
+    const CliRun r = run(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_EQ(r.err, "helisynth: error: " + c.err) << c.args;
+  }
+  EXPECT_EQ(slurp(cert), cert_text);
+  EXPECT_EQ(slurp(problem), problem_text);
+  EXPECT_EQ(slurp(path("s.jsonl")), sweep_text);
+  EXPECT_TRUE(S_ISLNK(lstat_of(path("p.link")).st_mode));
+
+  // tune's two outputs, one file (a new path): refused, nothing written.
+  const std::string x = path("x.json");
+  CliRun r = run("tune -q " + problem + " --params controller.k1 --bounds 1:2 -o " + x + " --cert " + x);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "helisynth: error: --cert " + x + " is the same file as -o " + x +
+                       ": two outputs may not be one file\n");
+  EXPECT_FALSE(fs::exists(x));
+  r = run("tune -q " + problem + " --params controller.k1 --bounds 1:2 -o " + problem);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "helisynth: error: -o " + problem + " is the same file as problem " + problem + tail);
+  EXPECT_EQ(slurp(problem), problem_text);
 }
 
 }  // namespace

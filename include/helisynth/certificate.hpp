@@ -63,8 +63,10 @@ Certificate certificate_from_json(const nlohmann::json& j);
 /// read_json_file + certificate_from_json.
 Certificate load_certificate_file(const std::string& path, const ReadLimits& limits = {});
 
-/// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
-/// Throws InputError("", reason) on failure; never leaves a partial file at `path`.
+/// Writes `text` to `path` by the output policy of every writer (src/temp_file_guard.hpp): a
+/// regular file or new path atomically (temporary file in the same folder, then rename), a
+/// symbolic link through to its target, a character device or FIFO streamed to; anything else
+/// is refused. Throws InputError("", reason) on failure; never leaves a partial file at `path`.
 void write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace helisynth

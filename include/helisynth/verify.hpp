@@ -60,13 +60,18 @@ struct Verdict {
   std::vector<Check> checks;
 };
 
+/// The loosest gain tolerance verify accepts: P1^-1 X and P3^-1 Y^T are recomputed to about
+/// 1e-15 relative, so anything looser only lets wrong gains through (--gain-rtol above it is
+/// exit 2; a VerifyOptions with it fails the 'gains' check).
+inline constexpr double kMaxGainRtol = 1e-6;
+
 struct VerifyOptions {
   bool replay = true;
   // A feasible certificate passes only if its closed loop was replayed (the embedded problem
   // has a controller and a scenario); an infeasible one, which has no gains, fails.
   bool require_replay = false;
   std::optional<nlohmann::json> problem;  // --problem: must match the embedded one
-  double gain_rtol = 1e-8;                // relative tolerance on L1, L2
+  double gain_rtol = 1e-8;                // relative tolerance on L1, L2, in (0, kMaxGainRtol]
 };
 
 /// Never throws for a certificate that is wrong; throws InputError only when it cannot be

@@ -17,6 +17,8 @@ enum ExitCode : int {
   kExitNo = 1,          // the answer is no: infeasible / rejected / a constraint failed
   kExitBadInput = 2,    // bad input or usage
   kExitNumerical = 3,   // inaccurate or numerical failure
+  kExitReplayFailed = 4,  // synth only: LMI feasible, the closed-loop replay failed
+  kExitInternal = 5,    // internal error: a std::exception other than InputError reached main
 };
 
 using Runner = std::function<int()>;

@@ -6,6 +6,7 @@
 #include "helisynth/certificate.hpp"
 #include "helisynth/export.hpp"
 #include "helisynth/problem.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -18,6 +19,7 @@ struct ExportOptions {
 };
 
 int run_export(const ExportOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
   const Problem problem = load_problem_file(o.problem);
   const Lmi lmi = build_lmi(problem.lmi);
   SdpaOptions s;

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
       "  helisynth tune problems/certified.json --params controller.k1 --bounds 1:4 -o tuned.json\n"
       "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n\n"
       "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage,\n"
-      "3 inaccurate (synth) or no verdict (simulate).",
+      "3 inaccurate (synth) or no verdict (simulate), 5 internal error.",
       "helisynth"};
   app.set_version_flag("--version", std::string("helisynth ") + HELISYNTH_VERSION);
   app.require_subcommand(1);
@@ -48,6 +48,9 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "helisynth: internal error: " << e.what() << "\n";
-    return kExitNumerical;
+    return kExitInternal;
+  } catch (...) {
+    std::cerr << "helisynth: internal error: an exception that is not a std::exception\n";
+    return kExitInternal;
   }
 }

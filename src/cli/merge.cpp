@@ -6,6 +6,7 @@
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/sweep.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -16,6 +17,9 @@ struct MergeOptions {
 };
 
 int run_merge(const MergeOptions& o) {
+  std::vector<detail::NamedPath> inputs;
+  for (const std::string& shard : o.shards) inputs.push_back({"shard", shard});
+  detail::check_outputs({{"-o", o.output}}, inputs);
   const Merged merged = merge_shards(o.shards);
   const bool csv = o.output.size() >= 4 && o.output.compare(o.output.size() - 4, 4, ".csv") == 0;
   std::string text;

@@ -1,7 +1,6 @@
 // `helisynth simulate PROBLEM [--cert CERT] [--law blf|quadratic] [--integrator dopri5|rk4]
 //  [--rtol R] [--atol A] [--step H] [--max-steps N] [--csv FILE] [--json]`: replays the closed loop of MODEL.md sections
 // 1-5 with certified or given observer gains and reports whether every constraint held.
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,13 +8,8 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <random>
 #include <string>
 #include <vector>
-
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Dense>
@@ -103,90 +97,56 @@ ResolvedGains gains_from_problem(const Problem& problem) {
   return g;
 }
 
-// Streams the trajectory to a temporary file beside `path` and renames it into place only
-// when complete, so a reader never sees a partial CSV.
+// Streams the trajectory to its output by the output policy (temp_file_guard.hpp): a regular
+// file appears by rename only when complete, so a reader never sees a partial CSV.
 class CsvWriter {
  public:
-  CsvWriter(std::string path, const Eigen::Vector4d& kb1, const Eigen::Vector4d& kb2)
-      : path_(std::move(path)), kb1_(kb1), kb2_(kb2) {
-    // The name is chosen here rather than by mkstemp so that the guard is registered before
-    // the file exists: a SIGINT or SIGTERM at any moment leaves no temporary file behind.
-    std::random_device rd;
-    int fd = -1;
-    int error = EEXIST;
-    for (int attempt = 0; attempt < 16 && fd < 0 && error == EEXIST; ++attempt) {
-      tmp_ = path_ + ".tmp." + std::to_string(getpid()) + "-" + std::to_string(rd());
-      guard_.reset();
-      guard_.emplace(tmp_);
-      fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-      error = fd < 0 ? errno : 0;
-    }
-    if (fd < 0) {
-      throw InputError("", "cannot write " + path_ + ": cannot create " + tmp_ + ": " +
-                               std::strerror(error));
-    }
-    file_ = fdopen(fd, "w");
-    if (file_ == nullptr) {
-      const int error = errno;
-      ::close(fd);
-      std::remove(tmp_.c_str());
-      throw InputError("", "cannot write " + path_ + ": " + std::strerror(error));
-    }
-    std::fputs(
+  CsvWriter(const std::string& path, const Eigen::Vector4d& kb1, const Eigen::Vector4d& kb2)
+      : out_(path), kb1_(kb1), kb2_(kb2) {
+    buffer_ =
         "t,h,phi,theta,psi,v,p,q,r,"
         "h_hat,phi_hat,theta_hat,psi_hat,v_hat,p_hat,q_hat,r_hat,"
         "hd,phid,thetad,psid,e1_h,e1_phi,e1_theta,e1_psi,e2_v,e2_p,e2_q,e2_r,"
         "u1,tau_x,tau_y,tau_z,Tm,"
-        "kb1_h,kb1_phi,kb1_theta,kb1_psi,kb2_v,kb2_p,kb2_q,kb2_r\n",
-        file_);
-  }
-  CsvWriter(const CsvWriter&) = delete;
-  CsvWriter& operator=(const CsvWriter&) = delete;
-
-  ~CsvWriter() {
-    if (file_ != nullptr) std::fclose(file_);
-    if (!committed_) std::remove(tmp_.c_str());
+        "kb1_h,kb1_phi,kb1_theta,kb1_psi,kb2_v,kb2_p,kb2_q,kb2_r\n";
   }
 
   void write(const Sample& s) {
-    std::fprintf(file_, "%.17g", s.t);
+    put(s.t, "%.17g");
     for (const Eigen::Vector4d* v : {&s.x1, &s.x2, &s.x1hat, &s.x2hat, &s.xd, &s.e1, &s.e2, &s.u}) {
       put(*v);
     }
-    std::fprintf(file_, ",%.17g", s.Tm);
+    put(s.Tm, ",%.17g");
     put(kb1_);
     put(kb2_);
-    std::fputc('\n', file_);
+    buffer_ += '\n';
+    if (buffer_.size() >= kFlushBytes) flush();
   }
 
   void commit() {
-    errno = 0;
-    const bool ok = std::ferror(file_) == 0 && std::fflush(file_) == 0 && fsync(fileno(file_)) == 0;
-    int error = errno;
-    const int close_rc = std::fclose(file_);
-    if (close_rc != 0 && error == 0) error = errno;
-    file_ = nullptr;
-    if (!ok || close_rc != 0) {
-      throw InputError("", "cannot write " + path_ + ": " +
-                               (error != 0 ? std::strerror(error) : "write error"));
-    }
-    if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      throw InputError("", "cannot write " + path_ + ": cannot rename " + tmp_ + " to it: " +
-                               std::strerror(errno));
-    }
-    committed_ = true;
+    flush();
+    out_.commit();
   }
 
  private:
+  static constexpr std::size_t kFlushBytes = 1 << 16;
+
+  void flush() {
+    out_.write(buffer_);
+    buffer_.clear();
+  }
+  void put(double x, const char* format) {
+    char text[40];
+    const int n = std::snprintf(text, sizeof text, format, x);
+    buffer_.append(text, static_cast<std::size_t>(n));
+  }
   void put(const Eigen::Vector4d& v) {
-    std::fprintf(file_, ",%.17g,%.17g,%.17g,%.17g", v(0), v(1), v(2), v(3));
+    for (Eigen::Index i = 0; i < 4; ++i) put(v(i), ",%.17g");
   }
 
-  std::string path_, tmp_;
+  detail::OutputFile out_;
   Eigen::Vector4d kb1_, kb2_;
-  std::FILE* file_ = nullptr;
-  bool committed_ = false;
-  std::optional<detail::TempFileGuard> guard_;  // released after the destructor removed tmp_
+  std::string buffer_;
 };
 
 std::string vec_text(const Eigen::Vector4d& v) {
@@ -231,6 +191,7 @@ void print_human(std::ostream& os, const SimulationSummary& s, const SimulationS
 int run_simulate(const SimulateOptions& opt) {
   ReadLimits limits;
   limits.max_bytes = static_cast<std::uintmax_t>(opt.max_input_mb * 1048576.0);
+  detail::check_outputs({{"--csv", opt.csv}}, {{"problem", opt.problem}, {"--cert", opt.cert}});
   const Problem problem = load_problem_file(opt.problem, limits);
   const ResolvedGains g = opt.cert.empty() ? gains_from_problem(problem)
                                            : gains_from_certificate(opt.cert, problem, limits);

@@ -21,6 +21,7 @@
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sweep.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -203,6 +204,7 @@ class Progress {
 };
 
 int run_sweep_command(const SweepCliOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
   const json base = read_json_file(o.problem);
   const Problem problem = problem_from_json(base);
   if (o.replay && !(problem.controller && problem.scenario)) {
@@ -264,10 +266,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   if (o.output.empty()) {
     out = std::make_unique<LineWriter>(STDOUT_FILENO, "stdout");
   } else {
-    const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (fresh ? O_TRUNC : O_APPEND);
-    const int fd = ::open(o.output.c_str(), flags, 0644);
-    if (fd < 0) throw InputError("", "cannot write " + o.output + ": " + std::strerror(errno));
-    out = std::make_unique<LineWriter>(fd, o.output);
+    out = std::make_unique<LineWriter>(detail::open_output_in_place(o.output, fresh), o.output);
   }
   if (fresh) {
     if (csv) {

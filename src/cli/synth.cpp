@@ -15,6 +15,7 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/synthesise.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -59,6 +60,8 @@ nlohmann::json synth_summary(const Certificate& cert, const std::string& certifi
 int run_synth(const SynthOptions& o) {
   ReadLimits limits;
   limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
+  const std::string out = o.output.empty() ? default_output(o.problem) : o.output;
+  detail::check_outputs({{"-o", out}}, {{"problem", o.problem}});
   const Problem problem = load_problem_file(o.problem, limits);
   SynthesisOptions options;
   options.objective = o.objective;
@@ -68,7 +71,6 @@ int run_synth(const SynthOptions& o) {
   const Lmi& lmi = synthesis.lmi;
   const SolveResult& res = synthesis.result;
   const Certificate& cert = synthesis.certificate;
-  const std::string out = o.output.empty() ? default_output(o.problem) : o.output;
   write_file_atomically(out, to_json(cert).dump(2) + "\n");
 
   if (!o.quiet) {

@@ -13,6 +13,7 @@
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/tune.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -73,6 +74,8 @@ std::string default_cert(const std::string& output) {
 }
 
 int run_tune(const TuneOptions& o) {
+  const std::string cert_path = o.cert.empty() ? default_cert(o.output) : o.cert;
+  detail::check_outputs({{"-o", o.output}, {"--cert", cert_path}}, {{"problem", o.problem}});
   const Problem problem = load_problem_file(o.problem);
   const std::vector<TuneParam> params = parse_params(o);
   int count = 0;
@@ -104,7 +107,6 @@ int run_tune(const TuneOptions& o) {
                  "nothing written\n";
     return kExitNo;
   }
-  const std::string cert_path = o.cert.empty() ? default_cert(o.output) : o.cert;
   write_file_atomically(o.output, r.tuned.dump(2) + "\n");
   write_file_atomically(cert_path, to_json(r.certificate).dump(2) + "\n");
   if (!o.quiet) {

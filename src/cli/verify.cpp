@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,6 +22,7 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/verify.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -157,6 +159,9 @@ std::string error_text(const std::string& file, const InputError& e) {
 }
 
 int run_verify(const VerifyCliOptions& o) {
+  std::vector<detail::NamedPath> inputs{{"--problem", o.problem}};
+  for (const std::string& file : o.certificates) inputs.push_back({"certificate", file});
+  detail::check_outputs({{"--junit", o.junit}}, inputs);
   VerifyOptions options;
   options.replay = !o.no_replay;
   options.require_replay = o.require_replay;
@@ -215,16 +220,19 @@ int run_verify(const VerifyCliOptions& o) {
   return any_rejected ? kExitNo : kExitOk;
 }
 
-// A positive finite number; CLI11's PositiveNumber accepts nan and prints its range as a
+// A finite number in (0, max]; CLI11's PositiveNumber accepts nan and prints its range as a
 // 300-digit number.
-CLI::Validator positive_finite(const std::string& what) {
+// `above` explains the bound `max` when there is one.
+CLI::Validator positive_finite(const std::string& what, double max = std::numeric_limits<double>::max(),
+                               const std::string& above = "") {
   return CLI::Validator(
-      [what](std::string& text) -> std::string {
+      [what, max, above](std::string& text) -> std::string {
         char* end = nullptr;
         const double v = std::strtod(text.c_str(), &end);
         if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || !(v > 0.0)) {
           return what + " must be a finite number > 0, got " + text;
         }
+        if (v > max) return what + " must be at most " + above + ", got " + text;
         return std::string();
       },
       "POSITIVE");
@@ -278,9 +286,12 @@ void setup_verify(CLI::App& app, Runner& run) {
   sub->add_flag("--json", o->json, "JSON Lines on stdout instead of the text report");
   sub->add_option(
          "--gain-rtol", o->gain_rtol,
-         "Tolerance on the relative Frobenius error of L1 and L2 against P1^-1 X and P3^-1 Y^T")
+         "Tolerance on the relative Frobenius error of L1 and L2 against P1^-1 X and P3^-1 Y^T\n"
+         "(at most 1e-6)")
       ->capture_default_str()
-      ->check(positive_finite("--gain-rtol"));
+      ->check(positive_finite("--gain-rtol", kMaxGainRtol,
+                              "1e-6 (the recomputed gains are exact to about 1e-15; a looser "
+                              "tolerance would pass gains that are not P1^-1 X, P3^-1 Y^T)"));
   sub->add_flag("-q,--quiet", o->quiet, "Text report: only failed checks and the verdict lines");
   sub->callback([o, &run]() { run = [o]() { return run_verify(*o); }; });
 }
