@@ -125,37 +125,52 @@ std::string resolve_links(const std::string& path) {
   return p;
 }
 
-struct Resolved {
-  std::string target;   // symbolic links resolved
-  std::string shown;    // the path for messages: "out.json" or "out.json (-> target)"
-  bool stream = false;  // a character device or FIFO
-  bool exists = false;  // a regular file is there (its mode is kept)
-  mode_t mode = 0;
+// How an output is written (the header's table), and where.
+enum class Mode {
+  Atomic,   // a temporary file beside `target`, renamed over it
+  Stream,   // a character device or FIFO, opened as it is
+  InPlace,  // a regular file behind a link whose target has no name to rename over
 };
 
+struct Resolved {
+  std::string path;     // as given
+  std::string target;   // symbolic links resolved
+  std::string shown;    // the path for messages: "out.json" or "out.json (-> target)"
+  Mode mode = Mode::Atomic;
+  bool exists = false;  // a regular file is there (its permission bits are kept)
+  mode_t bits = 0;
+};
+
+// What the path names is decided by stat (through every link, the kernel's own resolution,
+// which also follows /proc's links such as /dev/stdout -> /proc/self/fd/1 -> pipe:[N]); the
+// folder a temporary file goes to, by resolving the links by name.
 Resolved classify(const std::string& path) {
   Resolved r;
+  r.path = path;
   r.target = resolve_links(path);
   r.shown = r.target == path ? path : path + " (-> " + r.target + ")";
   struct stat st {};
-  if (::lstat(r.target.c_str(), &st) != 0) {
-    if (errno == ENOENT) return r;  // a new file (its folder may be missing: the open says so)
-    fail(r.shown, std::strerror(errno));
+  if (::stat(path.c_str(), &st) != 0) {
+    // A new file (its folder may be missing: the open says so), or a dangling link's target.
+    if (errno == ENOENT && ::lstat(r.target.c_str(), &st) != 0 && errno == ENOENT) return r;
+    fail(r.shown, errno == ENOENT ? "too many levels of symbolic links" : std::strerror(errno));
   }
   const char* what = nullptr;
   if (S_ISREG(st.st_mode)) {
     r.exists = true;
-    r.mode = st.st_mode & 0777;
+    r.bits = st.st_mode & 0777;
+    struct stat named {};
+    const bool same = ::lstat(r.target.c_str(), &named) == 0 && S_ISREG(named.st_mode) &&
+                      named.st_dev == st.st_dev && named.st_ino == st.st_ino;
+    if (!same) r.mode = Mode::InPlace;
   } else if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
-    r.stream = true;
+    r.mode = Mode::Stream;
   } else if (S_ISDIR(st.st_mode)) {
     what = "is a directory";
   } else if (S_ISBLK(st.st_mode)) {
     what = "is a block device";
   } else if (S_ISSOCK(st.st_mode)) {
     what = "is a socket";
-  } else if (S_ISLNK(st.st_mode)) {
-    what = "too many levels of symbolic links";
   } else {
     what = "is not a regular file";
   }
@@ -165,16 +180,21 @@ Resolved classify(const std::string& path) {
   return r;
 }
 
-// A character device or FIFO, opened for writing as it is (no O_CREAT, no O_TRUNC), and
-// checked to still be one (it could have been swapped between the lstat and the open).
-int open_stream(const Resolved& r) {
+// A character device or FIFO opened for writing as it is (no O_CREAT, no O_TRUNC), or a
+// regular file behind an unnamed link opened in place (truncated or appended to), through the
+// path as given; checked
+// to still be of that kind (it could have been swapped between the stat and the open).
+int open_as_is(const Resolved& r, bool truncate) {
+  const int flags = O_WRONLY | O_NOCTTY | O_CLOEXEC | (r.mode != Mode::InPlace ? 0 : truncate ? O_TRUNC : O_APPEND);
   int fd = -1;
   do {
-    fd = ::open(r.target.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    fd = ::open(r.path.c_str(), flags);
   } while (fd < 0 && errno == EINTR);
   if (fd < 0) fail(r.shown, std::strerror(errno));
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !(S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))) {
+  const bool kind = ::fstat(fd, &st) == 0 && (r.mode == Mode::InPlace ? S_ISREG(st.st_mode)
+                                                                      : S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode));
+  if (!kind) {
     ::close(fd);
     fail(r.shown, "changed while it was being opened");
   }
@@ -198,9 +218,9 @@ OutputFile::OutputFile(const std::string& path) : path_(path) {
   const Resolved r = classify(path);
   target_ = r.target;
   path_ = r.shown;
-  if (r.stream) {
+  if (r.mode != Mode::Atomic) {
     stream_ = true;
-    fd_ = open_stream(r);
+    fd_ = open_as_is(r, true);
     return;
   }
   // The temporary file is in the target's folder: rename is atomic only within a file system.
@@ -220,7 +240,7 @@ OutputFile::OutputFile(const std::string& path) : path_(path) {
     tmp_.clear();  // nothing was created
     fail(path_, std::strerror(error));
   }
-  if (r.exists) (void)::fchmod(fd_, r.mode);  // the replaced file's mode, as an in-place write keeps it
+  if (r.exists) (void)::fchmod(fd_, r.bits);  // the replaced file's, as an in-place write keeps them
 }
 
 OutputFile::~OutputFile() {
@@ -257,7 +277,7 @@ void OutputFile::commit() {
 
 int open_output_in_place(const std::string& path, bool truncate) {
   const Resolved r = classify(path);
-  if (r.stream) return open_stream(r);
+  if (r.mode != Mode::Atomic) return open_as_is(r, truncate);
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | O_NOCTTY | (truncate ? O_TRUNC : O_APPEND);
   int fd = -1;
   do {
@@ -280,13 +300,13 @@ struct Identity {
 
 std::optional<Identity> identity(const std::string& path, bool output) {
   if (path.empty()) return std::nullopt;
-  const std::string p = resolve_links(path);
   struct stat st {};
-  if (::stat(p.c_str(), &st) == 0) {
+  if (::stat(path.c_str(), &st) == 0) {
     if (!S_ISREG(st.st_mode)) return std::nullopt;  // a stream, or refused when written
     return Identity{st.st_dev, st.st_ino, ""};
   }
   if (errno != ENOENT || !output) return std::nullopt;
+  const std::string p = resolve_links(path);  // a new file, or a dangling link's target
   if (::stat(folder_of(p).c_str(), &st) != 0) return std::nullopt;
   return Identity{st.st_dev, st.st_ino, name_of(p)};
 }

@@ -11,6 +11,8 @@
 //   a character device, a FIFO   streamed to: opened for writing, never created, truncated,
 //                                renamed over nor removed (as root, `-o /dev/null` once
 //                                replaced the machine's /dev/null with a regular file);
+//   a regular file behind a link whose target has no name (/dev/stdout of a redirected
+//                                shell, /proc/self/fd/N): written in place through the link;
 //   anything else                refused with InputError (exit 2): a directory, a socket, a
 //                                block device (writing one would overwrite a disk).
 // And no output may be one of the command's own inputs, nor another of its outputs
@@ -57,7 +59,8 @@ class OutputFile {
 
   void write(std::string_view bytes);
   void commit();
-  /// True when the target is a character device or FIFO (streamed, not renamed).
+  /// True when the output is written as it is (a character device, a FIFO, a file behind an
+  /// unnamed link), not renamed into place.
   bool streamed() const { return stream_; }
 
  private:

@@ -333,7 +333,7 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
           std::to_string(lmi.blocks.size());
   }
   double t_floor = -kInf;   // proven lower bound on max over relaxed blocks of lambda_max
-  double t_ceiling = -kInf; // proven upper bound on it (-inf: a relaxed block's proof failed)
+  double t_ceiling = -kInf; // proven upper bound on it, when every relaxed block has one
   bool ceiling_known = true;
   double t_scale = 1.0;
   for (std::size_t k = 0; k < lmi.blocks.size() && bad.empty(); ++k) {
@@ -374,6 +374,7 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
   // the hard bounds, has t* <= max_k lambda_max(F_k), so the dual bound t_lower cannot exceed
   // the proven upper bound on it.
   const double tol = kReportedRtol * t_scale;
+  ceiling_known = ceiling_known && bad.empty() && std::isfinite(t_ceiling);
   std::string t_bad;
   std::string t_text = "t = " + sci6(cert.t);
   if (!(cert.t < 0.0)) {
@@ -402,7 +403,7 @@ void check_reported_feasible(const Certificate& cert, const LmiParams& params,
                     " at this point (t* <= that; that t_lower is a lower bound on t* is not proven)";
     }
   } else if (t_bad.empty()) {
-    lower_text += " not checked (a relaxed block's proof failed)";
+    lower_text += " not checked (no proven bound on every relaxed block: see the failed checks)";
   }
   out.add("t", t_bad.empty(), t_bad.empty() ? t_text + "; " + lower_text : t_bad);
 }

@@ -879,6 +879,19 @@ TEST_F(Outputs, SymlinkIsWrittenThroughAndKept) {
   EXPECT_EQ(slurp(path("sub/new.json")), slurp(path("reference.dat-s")));
 }
 
+// /dev/stdout is a link into /proc whose target has no name to rename over: written in place
+// when the shell redirected stdout to a file, streamed when it is a pipe; the same bytes as
+// the export to a regular file either way.
+TEST_F(Outputs, DevStdoutOfARedirectionAndOfAPipe) {
+  const CliRun r = run("export " + path("p.json") + " -o /dev/stdout");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, slurp(path("reference.dat-s")));
+  const std::string cmd = std::string(HELISYNTH_BINARY) + " export '" + path("p.json") + "' -o /dev/stdout | cat >'" +
+                          path("piped") + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(slurp(path("piped")), slurp(path("reference.dat-s")));
+}
+
 // A regular file is replaced by rename (a new inode: a reader of the old one never sees a
 // partial file) and keeps its mode.
 TEST_F(Outputs, RegularFileReplacedAtomicallyKeepingItsMode) {

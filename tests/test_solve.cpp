@@ -419,7 +419,9 @@ TEST(IpoptClock, SolveReadsTheCheapClockAndIteratesDoNotDependOnIt) {
 }
 
 // feasp's radius at the ends of the double range: R^2 over- or underflows, the solve must not.
-// R = 1e308 is inactive (t* as at R = 1e9, the reference radius). At R = 1e-300, x is 0 up
+// R = 1e308 is inactive (t* as at R = 1e9, the reference radius), but the dual's residuals sit
+// at the rounding floor, so it proves infeasibility only within about 1e15: not "infeasible"
+// but inaccurate, with the radius reached in the message (issue 19 item 4). At R = 1e-300, x is 0 up
 // to rounding, so t* is the largest eigenvalue of the constant terms F_k0 of the relaxed
 // blocks (computed here by Eigen), and the dual point must prove infeasibility within R; with
 // free eps the lower bounds 0.01 cannot hold inside the ball at all.
@@ -429,7 +431,11 @@ TEST(SolveRadius, ExtremeRadiiAreDecided) {
     const double t_ref = solve_lmi(build_lmi(p), Objective::Feasibility).t;
     p.radius = 1e308;
     const SolveResult big = solve_lmi(build_lmi(p), Objective::Feasibility);
-    EXPECT_EQ(big.status, SolveStatus::Infeasible) << big.info.message;
+    EXPECT_EQ(big.status, SolveStatus::Inaccurate) << big.info.message;
+    EXPECT_EQ(big.info.reason, SolveReason::NumericalFailure);
+    EXPECT_NE(big.info.message.find("short of lmi.radius 1.000e+308: undecided"), std::string::npos)
+        << big.info.message;
+    EXPECT_TRUE(big.dual.empty());
     EXPECT_NEAR(big.t, t_ref, 1e-6);
 
     p.radius = 1e-300;

@@ -304,10 +304,15 @@ TEST(VerifyFeasible, PerturbedL1Rejected) {
 
 TEST(VerifyFeasible, GainToleranceIsTheOption) {
   json cert = feasible().certificate;
-  cert["gains"]["L1"][1][1] = cert["gains"]["L1"][1][1].get<double>() * (1 + 1e-6);
+  cert["gains"]["L1"][1][1] = cert["gains"]["L1"][1][1].get<double>() * (1 + 1e-7);
   VerifyOptions loose;
-  loose.gain_rtol = 1e-5;
+  loose.gain_rtol = kMaxGainRtol;
   EXPECT_TRUE(verify(cert, loose).valid);
+  // Above 1e-6 (issue 19 item 5) the gains are not checked, which fails the check.
+  loose.gain_rtol = 1e-5;
+  const Verdict v = verify(cert, loose);
+  EXPECT_EQ(failed(v), std::set<std::string>{"gains"}) << report(v);
+  EXPECT_EQ(find(v, "gains")->detail, "tolerance 1.000e-05 is outside (0, 1.000e-06]: the gains were not checked");
 }
 
 TEST(VerifyFeasible, MissingGainsRejected) {
