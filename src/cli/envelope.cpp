@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "../temp_file_guard.hpp"
 #include "commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/envelope.hpp"
@@ -59,6 +60,7 @@ std::vector<double> rate_grid(const std::string& text) {
 }
 
 int run_envelope(const EnvelopeOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
   const nlohmann::json doc = load_problem_file(o.problem).document;
   const std::vector<double> grid = rate_grid(o.rates);
   const bool progress = !o.quiet && isatty(STDERR_FILENO);

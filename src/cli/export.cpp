@@ -11,6 +11,7 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sha256.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -29,6 +30,7 @@ bool is_certificate(const nlohmann::json& doc) {
 }
 
 int run_export(const ExportOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"input", o.input}});
   const std::string bytes = read_file_bytes(o.input, kDefaultMaxInputBytes);
   nlohmann::json doc;
   try {

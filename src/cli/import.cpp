@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "../temp_file_guard.hpp"
 #include "commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
@@ -24,6 +25,7 @@ struct ImportOptions {
 };
 
 int run_import(const ImportOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}, {"solution", o.solution}});
   const std::string bytes = read_file_bytes(o.problem, kDefaultMaxInputBytes);
   nlohmann::json doc;
   try {

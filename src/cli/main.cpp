@@ -54,6 +54,9 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "helisynth: internal error: " << e.what() << "\n";
-    return kExitNumerical;
+    return kExitInternal;
+  } catch (...) {
+    std::cerr << "helisynth: internal error: an exception that is not a std::exception\n";
+    return kExitInternal;
   }
 }

@@ -22,6 +22,7 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sweep.hpp"
+#include "../temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {
@@ -182,6 +183,7 @@ class Progress {
 };
 
 int run_sweep_command(const SweepCliOptions& o) {
+  detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
   const json base = read_json_file(o.problem);
   const Problem problem = problem_from_json(base);
   if (o.replay && !(problem.controller && problem.scenario)) {
