@@ -1,6 +1,7 @@
 // The schema check of problem files with readable messages (schema_messages.hpp).
 #include "schema_messages.hpp"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,36 @@ namespace helisynth::detail {
 namespace {
 
 using nlohmann::json;
+
+// Edits (insertion, deletion, substitution, swap of two neighbours) that turn a into b.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= n; ++i) {
+    for (std::size_t j = 1; j <= m; ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[n][m];
+}
+
+// The allowed key nearest to a misspelled one: at most 2 edits, and fewer than half its length
+// (so that "k" is not offered for "x"); the first of the nearest in schema order.
+std::string nearest_key(const std::string& key, const json& props) {
+  std::string best;
+  std::size_t best_distance = 3;
+  for (const auto& [name, unused] : props.items()) {
+    const std::size_t d = edit_distance(key, name);
+    if (d < best_distance && 2 * d < std::max(key.size(), name.size())) {
+      best = name;
+      best_distance = d;
+    }
+  }
+  return best;
+}
 
 // Schema validation. valijson decides whether the document is valid and where the deepest error
 // is; the reason is then written from the schema and the offending value, because valijson's own
@@ -219,7 +250,16 @@ std::optional<Violation> object_violation(const json& schema, const json& value,
   if (const auto required = schema.find("required"); required != schema.end()) {
     for (const json& key : *required) {
       if (key.is_string() && !value.contains(key.get_ref<const std::string&>())) {
-        return Violation{path, "missing required key " + quoted(key.get<std::string>())};
+        // A misspelling of the missing key ("intertia") is named as what it is.
+        const std::string missing = key.get<std::string>();
+        const auto props = schema.find("properties");
+        for (const auto& [given, unused] : value.items()) {
+          if (props != schema.end() && !props->contains(given) && nearest_key(given, *props) == missing) {
+            return Violation{child(path, given), "unknown key " + detail::quoted(given) + ": did you mean " +
+                                                     detail::quoted(missing) + "? (it is required)"};
+          }
+        }
+        return Violation{path, "missing required key " + quoted(missing)};
       }
     }
   }
@@ -228,13 +268,15 @@ std::optional<Violation> object_violation(const json& schema, const json& value,
   const auto props = schema.find("properties");
   for (const auto& [key, member] : value.items()) {
     if (props != schema.end() && props->contains(key)) continue;
-    std::string allowed;
+    std::string allowed, suggestion;
     if (props != schema.end()) {
       for (const auto& [name, unused] : props->items()) {
         allowed += (allowed.empty() ? "" : ", ") + name;
       }
+      suggestion = nearest_key(key, *props);
     }
     return Violation{child(path, key), "unknown key " + quoted(key) +
+                                           (suggestion.empty() ? "" : ": did you mean " + detail::quoted(suggestion) + "?") +
                                            (allowed.empty() ? "" : " (allowed: " + allowed + ")")};
   }
   return std::nullopt;

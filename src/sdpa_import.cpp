@@ -21,6 +21,7 @@
 #include "helisynth/error.hpp"
 #include "helisynth/export.hpp"
 #include "helisynth/solve.hpp"
+#include "format.hpp"
 
 namespace helisynth {
 namespace {
@@ -374,9 +375,10 @@ ImportedCertificate import_certificate(const Problem& problem, const ExternalSol
   }
 
   std::ostringstream msg;
-  msg.precision(17);
+  msg.precision(6);
+  const auto [t_reported_text, t_text] = detail::distinct(t_reported, t);
   msg << "point imported by helisynth import from " << solution.solver << "'s file (sha256 " << file_sha256
-      << "); the solver's t = " << t_reported << ", recomputed max lambda_max of the relaxed blocks t = " << t;
+      << "); the solver's t = " << t_reported_text << ", recomputed max lambda_max of the relaxed blocks t = " << t_text;
   if (!clamped_names.empty())
     msg << "; " << clamped_names << " put on its hard bound (largest relative move " << clamped << ")";
   if (!std::isnan(dual_objective)) msg << ", the file's dual sum_k <Z_k, F_k0> = " << dual_objective;

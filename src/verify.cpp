@@ -118,20 +118,36 @@ void check_digest(const Certificate& cert, const VerifyOptions& options, Checks&
     return;
   }
   if (given != embedded) {
-    // The paths where the two documents differ tell the user what changed.
+    // The paths where the two documents differ, with the certificate's value and --problem's,
+    // tell the user what changed (values as written in the files, cut to a readable length).
+    const auto text = [](const json& v) {
+      std::string t = v.dump(-1, ' ', false, json::error_handler_t::replace);
+      return t.size() > 40 ? t.substr(0, 36) + " ..." : t;
+    };
+    const auto old_value = [&](const std::string& pointer) {
+      try {
+        return text(cert.problem.at(json::json_pointer(pointer)));
+      } catch (const json::exception&) {
+        return std::string("(absent)");  // an "add", also one at the end of an array ("/-")
+      }
+    };
     const json patch = json::diff(cert.problem, *options.problem);
     std::string where;
     std::size_t listed = 0;
     for (const json& op : patch) {
       if (listed == 4) {
-        where += ", ...";
+        where += "; ... (" + std::to_string(patch.size() - listed) + " more)";
         break;
       }
-      where += (listed++ ? ", " : "") + op.value("path", std::string("?"));
+      const std::string pointer = op.value("path", std::string());
+      where += (listed++ ? "; " : "") + (pointer.empty() ? std::string("/") : pointer) + ": " +
+               old_value(pointer) + " in the certificate, " +
+               (op.contains("value") ? text(op["value"]) : std::string("(absent)")) + " in --problem";
     }
     out.add("digest", false,
-            "--problem (sha256 " + given + ") differs from the embedded problem (sha256 " +
-                embedded + ") at " + (where.empty() ? std::string("its serialisation") : where));
+            "--problem (sha256 " + given + ") differs from the embedded problem (sha256 " + embedded + ") at " +
+                (where.empty() ? std::string("its serialisation") : where) +
+                ": if the change is intended, re-run synth and commit the new certificate");
     return;
   }
   out.add("digest", true, "sha256 of the embedded problem = recorded = --problem's " + embedded);
@@ -881,8 +897,9 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
       const std::optional<DualProof> dual = check_dual(cert, params, out);
       if (dual) check_reported_infeasible(cert, params, *dual, out);
       if (options.require_replay) {
-        out.add("replay", false,
-                "--require-replay: an infeasible certificate has no gains to replay");
+        out.add("feasible", false,
+                "LMI infeasible (t* = " + sci6(cert.t) + "): --require-replay needs a feasible certificate, "
+                "with gains to replay");
       }
     }
     note_unproven(cert, out);

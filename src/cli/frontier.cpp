@@ -26,6 +26,7 @@ struct FrontierOptions {
   FrontierSettings settings;
   std::size_t max_points = kDefaultMaxPoints;
   bool json = false;
+  bool quiet = false;  // accepted like every subcommand's: the report is on stdout, warnings always print
 };
 
 // KEY=VALUE with a finite number; the edit is checked by the validation of the scaled problem.
@@ -147,6 +148,9 @@ void setup_frontier(CLI::App& app, Runner& run) {
                   "Refuse a --grid of more points than this (one solve each); raise it explicitly")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_flag("-q,--quiet", o->quiet,
+                "Accepted for uniformity: frontier writes no log on stderr (its report is on stdout; warnings and\n"
+                "errors always print)");
   sub->add_flag("--json", o->json,
                 "Print {\"scale\",\"scale_hi\",\"values\",\"t_lo\",\"t_hi\",\"solves\",\"inaccurate\",\"monotone\","
                 "\"sign_changes\",\"seconds\"} on stdout");

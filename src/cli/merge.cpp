@@ -14,6 +14,7 @@ struct MergeOptions {
   std::vector<std::string> shards;
   std::string output;
   std::size_t max_points = kDefaultMaxPoints;
+  bool quiet = false;  // accepted like every subcommand's: merge writes no log
 };
 
 int run_merge(const MergeOptions& o) {
@@ -50,6 +51,7 @@ void setup_merge(CLI::App& app, Runner& run) {
                   "Refuse a header claiming more points than this; raise it explicitly for a larger sweep")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_flag("-q,--quiet", o->quiet, "Accepted for uniformity: merge writes no log on stderr (errors always print)");
   sub->callback([o, &run]() { run = [o]() { return run_merge(*o); }; });
 }
 

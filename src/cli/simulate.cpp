@@ -51,6 +51,7 @@ struct SimulateOptions {
   double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
   std::string csv;
   bool json = false;
+  bool quiet = false;
 };
 
 // Where the gains and the controller's eps1, eps2 come from.
@@ -269,7 +270,7 @@ int run_simulate(const SimulateOptions& opt) {
   const SimulationSummary summary = simulate(spec, set, on_sample);
   if (csv) csv->commit();
 
-  print_human(std::cerr, summary, set, g);
+  if (!opt.quiet) print_human(std::cerr, summary, set, g);
   if (opt.json) std::cout << to_json(summary).dump(2) << std::endl;
   if (!decided(summary)) return kExitNumerical;
   return summary.constraints_held ? kExitOk : kExitNo;
@@ -322,6 +323,7 @@ void setup_simulate(CLI::App& app, Runner& run) {
       ->capture_default_str();
   sub->add_option("--csv", opt->csv, "write the trajectory, one row per sample (scenario.step apart), to FILE");
   sub->add_flag("--json", opt->json, "print the summary as JSON on stdout");
+  sub->add_flag("-q,--quiet", opt->quiet, "no log on stderr (warnings and errors still print; the exit code says the verdict)");
   sub->callback([opt, &run]() { run = [opt]() { return run_simulate(*opt); }; });
 }
 

@@ -44,7 +44,30 @@ struct SweepCliOptions {
   std::size_t max_points = kDefaultMaxPoints;
   std::optional<Objective> objective;
   SolverSettings solver;
+  bool quiet = false;
 };
+
+// A key that LMI (31) does not read (MODEL.md section 3): the controller and the scenario only
+// enter the replay, the problem's own gains are replaced by the synthesised ones, and the name
+// and description are text. Everything else (airframe, lmi) may change t*.
+bool outside_lmi(const std::string& key) {
+  const std::string top = key.substr(0, key.find('.'));
+  return top == "controller" || top == "scenario" || top == "gains" || top == "name" || top == "description";
+}
+
+// One log line when no varied key can change t*.
+std::string outside_lmi_note(const std::vector<Axis>& axes, bool replay) {
+  std::string keys;
+  for (const Axis& a : axes) {
+    if (!outside_lmi(a.key)) return "";
+    keys += (keys.empty() ? "" : ", ") + a.key;
+  }
+  if (keys.empty()) return "";
+  return "helisynth sweep: note: every varied key (" + keys + ") is outside LMI (31), so t* cannot change from " +
+         "point to point" +
+         (replay ? std::string(" (only the replay differs)") : std::string("; add --replay to see their effect on the closed loop")) +
+         "\n";
+}
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -191,6 +214,7 @@ int run_sweep_command(const SweepCliOptions& o) {
 
   std::vector<Axis> axes;
   for (const std::string& v : o.vary) axes.push_back(parse_vary(v, o.max_points));
+  if (!o.quiet) std::cerr << outside_lmi_note(axes, o.replay);
   SweepOptions options;
   options.synthesis.objective = o.objective;
   options.synthesis.solver = o.solver;
@@ -221,7 +245,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   }
 
   if (o.check) {
-    if (invalid > 0) std::cerr << "helisynth sweep: first invalid " << first_invalid << "\n";
+    if (invalid > 0 && !o.quiet) std::cerr << "helisynth sweep: first invalid " << first_invalid << "\n";
     std::cout << "helisynth sweep: " << plan.grid().size() << " points, " << mine.size() << " in this shard, "
               << invalid << " invalid\n";
     return kExitOk;
@@ -240,7 +264,7 @@ int run_sweep_command(const SweepCliOptions& o) {
   invalid = 0;
   first_invalid.clear();
   {
-    Progress progress(::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
+    Progress progress(!o.quiet && ::isatty(STDERR_FILENO) == 1, mine.size(), mine.size() - todo.size());
     run_sweep(plan, todo, [&](const json& record) {
       out->write(csv ? csv_line(record, columns) : record.dump() + "\n");
       progress.add(is_failure(record));
@@ -250,7 +274,7 @@ int run_sweep_command(const SweepCliOptions& o) {
       }
     });
   }
-  if (invalid > 0) {
+  if (invalid > 0 && !o.quiet) {
     std::cerr << "helisynth sweep: " << invalid << " of " << todo.size() << " points run were invalid (recorded "
               << "with their error); first: " << first_invalid << "\n";
   }
@@ -309,6 +333,9 @@ void setup_sweep(CLI::App& app, Runner& run) {
   sub->add_option("--gap-tol", o->solver.gap_tol, "Stop when the duality gap m*mu <= gap-tol * max(1,|t|)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_flag("-q,--quiet", o->quiet,
+                "No log on stderr: no progress line, no count of invalid points (their records carry the error);\n"
+                "errors always print");
   sub->callback([o, &run]() { run = [o]() { return run_sweep_command(*o); }; });
 }
 

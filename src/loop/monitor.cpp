@@ -19,8 +19,11 @@ const char* const kAttitude[2] = {"phi", "theta"};
 constexpr double kMinTilt = 1e-6;
 
 std::string fmt(double v) { return detail::num6(v); }
-// For a value compared with its bound: enough digits that the two never print alike.
-std::string exact(double v) { return detail::format_number("%.17g", v); }
+// A value and the bound it crossed: 6 significant digits, more only where the two would print alike.
+std::string crossed(double value, double bound) {
+  const auto [v, b] = detail::distinct(value, bound);
+  return v + " > " + b;
+}
 
 }  // namespace
 
@@ -67,7 +70,7 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
         const bool plant = w > box(i);
         return Failure{t, kRate[i], FailureKind::Domain,
                        std::string("left the certified domain: |") + kRate[i] + (plant ? "" : "hat") +
-                           "| = " + exact(plant ? w : what) + " > " + exact(box(i))};
+                           "| = " + crossed(plant ? w : what, box(i))};
       }
     }
   }
@@ -78,8 +81,7 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
       const double a = std::abs(s(1 + i)), box = (*spec.attitude_box)(i);
       if (a > box) {
         return Failure{t, kAttitude[i], FailureKind::Domain,
-                       std::string("left the certified domain: |") + kAttitude[i] + "| = " + exact(a) +
-                           " > " + exact(box)};
+                       std::string("left the certified domain: |") + kAttitude[i] + "| = " + crossed(a, box)};
       }
     }
   }
