@@ -366,9 +366,9 @@ TEST_F(Hardening, RequireReplayRejectsWhatWasNotReplayed) {
             1);
   r = run("verify -q --require-replay " + path("paper.json"));
   EXPECT_EQ(r.code, 1);
-  EXPECT_EQ(line_of(r.out, "  FAIL  replay"),
-            "  FAIL  replay       --require-replay: an infeasible certificate has no gains to "
-            "replay");
+  // Issue 17 item 6: it fails as what it is, not as a replay failure.
+  EXPECT_EQ(line_of(r.out, "  FAIL  replay"), "") << r.out;
+  EXPECT_EQ(line_of(r.out, "  FAIL  feasible").rfind("  FAIL  feasible     LMI infeasible (t* = ", 0), 0u) << r.out;
 
   r = run("verify --require-replay --no-replay " + path("full.json"));
   EXPECT_EQ(r.code, 2);
