@@ -37,6 +37,19 @@ void BM_SynthPaperProblem(benchmark::State& state) {
 }
 BENCHMARK(BM_SynthPaperProblem)->Unit(benchmark::kMillisecond);
 
+// Issue 15's benchmark instance: the polytopic rate bound, 64 vertex blocks of 32 x 32 (always
+// solved in full). Target: at most 1 s per synth on this machine.
+void BM_PolytopicBenchmark(benchmark::State& state) {
+  const Problem p = load_problem_file(std::string(HELISYNTH_SOURCE_DIR) + "/problems/polytopic-0.5.json");
+  for (auto _ : state) {
+    const Lmi lmi = build_lmi(p.lmi);
+    SolveResult r = solve_lmi(lmi, Objective::Feasibility);
+    benchmark::DoNotOptimize(r.t);
+    record(state, lmi, r);
+  }
+}
+BENCHMARK(BM_PolytopicBenchmark)->Unit(benchmark::kMillisecond)->Iterations(1);
+
 LmiParams feasible_params(int n) {
   LmiParams p;
   p.M1 = p.M2 = 0.01;

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <random>
 
@@ -44,7 +45,8 @@ Eigen::MatrixXd square_at(const json& j, const std::string& pointer, Eigen::Inde
 // certificate is the paper form and has none of them.
 void read_form_data(const json& j, Certificate& c) {
   const json& d = j.at("lmi_data");
-  const bool has_any = d.contains("form") || d.contains("delta") || d.contains("attitude");
+  const bool has_any = d.contains("form") || d.contains("delta") || d.contains("attitude") ||
+                       d.contains("rate_bound") || d.contains("vertices");
   if (c.format_version < 2) {
     if (has_any) throw InputError("/lmi_data", "form, delta and attitude are version-2 fields, the certificate says version 1");
     return;
@@ -58,6 +60,21 @@ void read_form_data(const json& j, Certificate& c) {
   if ((c.lmi_data.form == LmiForm::Sound) == d.at("delta").is_null()) {
     throw InputError("/lmi_data/delta", "must be a number for the sound form and null for the paper form");
   }
+  if (d.contains("rate_bound")) c.lmi_data.rate_bound = enum_at<RateBound>(d.at("rate_bound"), "/lmi_data/rate_bound");
+  const bool polytopic = c.lmi_data.rate_bound == RateBound::Polytopic;
+  const bool has_vertices = d.contains("vertices") && !d.at("vertices").is_null();
+  if (polytopic != has_vertices) {
+    throw InputError("/lmi_data/vertices", "must be the list of vertex blocks with the polytopic rate bound and absent otherwise");
+  }
+  if (has_vertices) {
+    const json& vs = d.at("vertices");
+    for (std::size_t k = 0; k < vs.size(); ++k) {
+      const std::string p = "/lmi_data/vertices/" + std::to_string(k);
+      std::array<double, 6> rates{};
+      for (std::size_t i = 0; i < 6; ++i) rates[i] = read_at<double>(j, p + "/rates/" + std::to_string(i));
+      c.lmi_data.vertices.emplace_back(read_at<std::string>(j, p + "/name"), rates);
+    }
+  }
 }
 
 }  // namespace
@@ -70,6 +87,8 @@ LmiData lmi_data_of(const LmiParams& params) {
   d.delta = params.form == LmiForm::Sound ? params.delta : 0.0;
   d.rates = params.rate_box;
   d.attitude = params.attitude_box;
+  d.rate_bound = params.rate_bound;
+  for (const RateVertex& v : rate_vertices(params)) d.vertices.emplace_back(v.name, v.rates);
   return d;
 }
 
@@ -144,6 +163,12 @@ json to_json(const Certificate& c) {
     j["lmi_data"]["form"] = c.lmi_data.form;
     j["lmi_data"]["delta"] = sound ? json(c.lmi_data.delta) : json(nullptr);
     j["lmi_data"]["attitude"] = c.lmi_data.attitude ? json(*c.lmi_data.attitude) : json(nullptr);
+    if (c.lmi_data.rate_bound == RateBound::Polytopic) {
+      j["lmi_data"]["rate_bound"] = c.lmi_data.rate_bound;
+      json vertices = json::array();
+      for (const auto& [name, rates] : c.lmi_data.vertices) vertices.push_back({{"name", name}, {"rates", rates}});
+      j["lmi_data"]["vertices"] = vertices;
+    }
   }
   j["replay"] = c.replay ? to_json(*c.replay) : json(nullptr);
   return j;
@@ -184,8 +209,12 @@ Certificate certificate_from_json(const json& j) {
   c.decision.Y = square_at(j, "/variables/Y", n);
   c.decision.gamma = read_at<double>(j, "/variables/gamma");
   const std::size_t eps_count = j.at("variables").at("epsilon").size();  // 6 to 8 (schema)
-  for (std::size_t i = 0; i < eps_count; ++i)
-    c.decision.epsilon[i] = read_at<double>(j, "/variables/epsilon/" + std::to_string(i));
+  for (std::size_t i = 0; i < eps_count; ++i) {
+    const std::string at = "/variables/epsilon/" + std::to_string(i);
+    // null: a multiplier the form does not use (verify checks which ones those are).
+    c.decision.epsilon[i] = j.at(json::json_pointer(at)).is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                                                   : read_at<double>(j, at);
+  }
   c.epsilon_count = static_cast<int>(eps_count);
 
   if (!j.at("gains").is_null()) {

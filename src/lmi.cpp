@@ -1,7 +1,12 @@
 // LMI (31) in affine form, and the direct block assembly used as a second route.
 #include "helisynth/lmi.hpp"
 
+#include "directed_rounding.hpp"
+
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <string>
 
 namespace helisynth {
@@ -100,12 +105,22 @@ void compress(AffineBlock& b) {
   for (auto& F : b.F) F = canonical_entries(std::move(F));
 }
 
-// Block (row, col) of the 10 x 10 (12 x 12) layout, 1-based as in MODEL.md.
-constexpr int B(int k) { return k - 1; }
+}  // namespace
+
+// Block k (1-based, MODEL.md numbering) of M as a 0-based block position: blocks 6 and 8 are
+// absent with the polytopic rate bound, so the later blocks move up.
+int m_block_position(const LmiParams& p, int k) {
+  if (p.rate_bound != RateBound::Polytopic) return k - 1;
+  if (k == 6 || k == 8) throw std::logic_error("block " + std::to_string(k) + " is absent with the polytopic bound");
+  return k - 1 - (k > 6 ? 1 : 0) - (k > 8 ? 1 : 0);
+}
+
+namespace {
 
 // The sound form's additions (MODEL.md 4b): the Young bounds of 2 x1til^T P1 Delta x2til and
 // 2 x2til^T P2^T Delta x2til.
 void add_attitude_blocks(BlockWriter& w, const LmiParams& p, const VariableLayout& L) {
+  const auto B = [&p](int k) { return m_block_position(p, k); };
   const double delta_sq = p.delta * p.delta;
   w.eps_identity(L, p, 6, B(2), delta_sq);  // Pi22 += (eps7 + eps8) delta^2 I
   w.eps_identity(L, p, 7, B(2), delta_sq);
@@ -117,20 +132,44 @@ void add_attitude_blocks(BlockWriter& w, const LmiParams& p, const VariableLayou
 
 // lmi.decay_rate: 2 alpha P added to the quadratic form of V3' (its blocks (1,1), (1,2), (2,2)).
 void add_decay_terms(BlockWriter& w, const LmiParams& p, const VariableLayout& L) {
+  const auto B = [&p](int k) { return m_block_position(p, k); };
   const double two_alpha = 2.0 * p.decay_rate;
   w.symmetric(L.P1, B(1), B(1), two_alpha);
   w.full(L.P2, B(1), B(2), two_alpha, false);
   w.symmetric(L.P3, B(2), B(2), two_alpha);
 }
 
-AffineBlock build_M(const LmiParams& p, const VariableLayout& L) {
+// The polytopic terms of MODEL.md 4c for one vertex: P2 D in block (1,2), sym(P3 D) in (2,2).
+void add_vertex_terms(BlockWriter& w, const LmiParams& p, const VariableLayout& L, const Eigen::Matrix4d& D) {
+  const auto B = [&p](int k) { return m_block_position(p, k); };
   const int n = L.n;
-  AffineBlock blk = make_block("M", m_block_count(p) * n, true, L.count);
+  const auto p3 = [&](int i, int k) {  // index of P3[min, max] in the upper triangle
+    const int a = std::min(i, k), b = std::max(i, k);
+    return L.P3 + a * n - a * (a - 1) / 2 + (b - a);
+  };
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j) {
+        const double dkj = D(k, j);
+        if (dkj == 0.0) continue;
+        w.place(L.P2 + i * n + k, B(1), B(2), i, j, dkj);  // (P2 D)_ij
+        // (P3 D)_ij at (i, j), mirrored to (j, i): sym(P3 D) = P3 D + (P3 D)^T.
+        w.place(p3(i, k), B(2), B(2), i, j, i == j ? 2.0 * dkj : dkj);
+      }
+}
+
+AffineBlock build_M(const LmiParams& p, const VariableLayout& L, const RateVertex* vertex) {
+  const int n = L.n;
+  const bool norm = p.rate_bound == RateBound::Norm;
+  const auto B = [&p](int k) { return m_block_position(p, k); };
+  AffineBlock blk = make_block(vertex != nullptr ? vertex->name : "M", m_block_count(p) * n, true, L.count);
   BlockWriter w(blk, n);
   // (1,1) Pi11 = -sym(X) + (eps3 + eps4) M1 I + gamma I
   w.full_sym(L.X, B(1), -1.0);
-  w.eps_identity(L, p, 2, B(1), p.M1);
-  w.eps_identity(L, p, 3, B(1), p.M1);
+  if (norm) {
+    w.eps_identity(L, p, 2, B(1), p.M1);
+    w.eps_identity(L, p, 3, B(1), p.M1);
+  }
   for (int i = 0; i < n; ++i) w.place(L.gamma, B(1), B(1), i, i, 1.0);
   // (1,2) P1 - Y
   w.symmetric(L.P1, B(1), B(2), 1.0);
@@ -139,15 +178,17 @@ AffineBlock build_M(const LmiParams& p, const VariableLayout& L) {
   w.full(L.X, B(1), B(3), 1.0, true);
   w.full(L.P2, B(1), B(4), 1.0, false);
   w.full(L.Y, B(1), B(5), 1.0, p.layout == LmiLayout::AsPrinted);
-  w.full(L.P2, B(1), B(6), 1.0, false);
+  if (norm) w.full(L.P2, B(1), B(6), 1.0, false);
   // (2,2) Pi22 = sym(P2) + (eps3 + eps4) M2 I + gamma I
   w.full_sym(L.P2, B(2), 1.0);
-  w.eps_identity(L, p, 2, B(2), p.M2);
-  w.eps_identity(L, p, 3, B(2), p.M2);
+  if (norm) {
+    w.eps_identity(L, p, 2, B(2), p.M2);
+    w.eps_identity(L, p, 3, B(2), p.M2);
+  }
   for (int i = 0; i < n; ++i) w.place(L.gamma, B(2), B(2), i, i, 1.0);
   // (2,7) P2^T, (2,8) P3, (2,9) I, (2,10) I
   w.full(L.P2, B(2), B(7), 1.0, true);
-  w.symmetric(L.P3, B(2), B(8), 1.0);
+  if (norm) w.symmetric(L.P3, B(2), B(8), 1.0);
   for (int i = 0; i < n; ++i) {
     w.place_constant(B(2), B(9), i, i, 1.0);
     w.place_constant(B(2), B(10), i, i, 1.0);
@@ -155,7 +196,11 @@ AffineBlock build_M(const LmiParams& p, const VariableLayout& L) {
   // Diagonal multipliers: (3,3) -eps5, (4,4) -eps6, (5,5) -eps6, (6,6) -eps3, (7,7) -eps5,
   // (8,8) -eps4, (9,9) -eps1, (10,10) -eps2.
   const int diag_eps[8][2] = {{3, 5}, {4, 6}, {5, 6}, {6, 3}, {7, 5}, {8, 4}, {9, 1}, {10, 2}};
-  for (const auto& d : diag_eps) w.eps_identity(L, p, d[1] - 1, B(d[0]), -1.0);
+  for (const auto& d : diag_eps) {
+    if (!norm && (d[0] == 6 || d[0] == 8)) continue;
+    w.eps_identity(L, p, d[1] - 1, B(d[0]), -1.0);
+  }
+  if (vertex != nullptr) add_vertex_terms(w, p, L, vertex->D);
   if (p.form == LmiForm::Sound) add_attitude_blocks(w, p, L);
   if (p.decay_rate != 0.0) add_decay_terms(w, p, L);
   compress(blk);
@@ -178,7 +223,48 @@ Eigen::MatrixXd AffineBlock::evaluate(const Eigen::VectorXd& x) const {
   return S;
 }
 
-int m_block_count(const LmiParams& params) { return params.form == LmiForm::Sound ? 12 : 10; }
+int m_block_count(const LmiParams& params) {
+  return (params.form == LmiForm::Sound ? 12 : 10) - (params.rate_bound == RateBound::Polytopic ? 2 : 0);
+}
+
+std::vector<RateVertex> rate_vertices(const LmiParams& params) {
+  std::vector<RateVertex> out;
+  if (params.rate_bound != RateBound::Polytopic) return out;
+  if (!params.rate_box) throw std::logic_error("rate_vertices: the polytopic bound needs a rate box");
+  const Eigen::Vector3d& box = *params.rate_box;
+  const Eigen::Vector3d& a = params.rate_coefficients;
+  const Eigen::Vector3d& ea = params.rate_coefficient_error;
+  // Row i of D is a_i times two rates: row p (q, r), row q (p, r), row r (p, q). Entry
+  // (row, col) of D (4 x 4, altitude row and column 0) and the rate that multiplies a_row.
+  // Row p: D(1,2) = a1 r, D(1,3) = a1 q; row q: D(2,1) = a2 r, D(2,3) = a2 p; row r:
+  // D(3,1) = a3 q, D(3,2) = a3 p. The six signed rates are in sign order (q, r, p, r, p, q).
+  const int rate_of[6] = {1, 2, 0, 2, 0, 1};    // which box component each sign applies to
+  const int row_of[6] = {0, 0, 1, 1, 2, 2};     // which a_i (row p, q, r)
+  const int entry[6][2] = {{1, 3}, {1, 2}, {2, 3}, {2, 1}, {3, 2}, {3, 1}};  // where a_i * rate goes
+  for (int bits = 0; bits < 64; ++bits) {
+    RateVertex v;
+    v.name = "M[";
+    v.D.setZero();
+    v.D_error.setZero();
+    for (int k = 0; k < 6; ++k) {
+      const bool minus = ((bits >> (5 - k)) & 1) != 0;  // '+' first, the first sign outermost
+      v.name += minus ? '-' : '+';
+      const double rate = minus ? -box(rate_of[k]) : box(rate_of[k]);
+      v.rates[static_cast<std::size_t>(k)] = rate;
+      const int i = row_of[k];
+      v.D(entry[k][0], entry[k][1]) = a(i) * rate;
+      // |fl(fl(a) fl(r)) - a r| <= 2u (1 + u) |fl(a)| |fl(r)| + (1 + u) e_a |fl(r)| for the rate
+      // as written in decimal (one rounding of reading it, one of the product); 2.01u and 1.01
+      // cover the (1 + u) factors, upward rounding the evaluation.
+      using namespace detail;
+      v.D_error(entry[k][0], entry[k][1]) = mul_up(
+          add_up(mul_up(2.01 * kUnitRoundoff, std::fabs(a(i))), mul_up(1.01, ea(i))), std::fabs(rate));
+    }
+    v.name += "]";
+    out.push_back(std::move(v));
+  }
+  return out;
+}
 
 int Lmi::total_size() const {
   int m = 0;
@@ -213,7 +299,7 @@ VariableLayout make_layout(const LmiParams& params) {
   add_full("Y");
   L.names.push_back("gamma");
   for (int i = 0; i < epsilon_count(params); ++i) {
-    if (params.epsilon[static_cast<std::size_t>(i)].free) {
+    if (epsilon_used(params, i) && params.epsilon[static_cast<std::size_t>(i)].free) {
       L.eps[static_cast<std::size_t>(i)] = L.count++;
       L.names.push_back("eps" + std::to_string(i + 1));
     }
@@ -228,7 +314,11 @@ Lmi build_lmi(const LmiParams& params) {
   const VariableLayout& L = lmi.variables;
   const int n = L.n;
 
-  lmi.blocks.push_back(build_M(params, L));
+  if (params.rate_bound == RateBound::Polytopic) {
+    for (const RateVertex& v : rate_vertices(params)) lmi.blocks.push_back(build_M(params, L, &v));
+  } else {
+    lmi.blocks.push_back(build_M(params, L, nullptr));
+  }
 
   // Theorem 1: [[P1, P2], [P2^T, P3]] > 0, written -P < 0.
   AffineBlock P = make_block("P", 2 * n, true, L.count);
@@ -299,6 +389,10 @@ Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x) {
   d.gamma = x[L.gamma];
   for (std::size_t i = 0; i < static_cast<std::size_t>(kMaxEpsilon); ++i) {
     d.epsilon[i] = L.eps[i] >= 0 ? x[L.eps[i]] : lmi.params.epsilon[i].value;
+    // An unused multiplier of the form (eps3, eps4 with the polytopic bound) has no value:
+    // NaN, which the JSON writers print as null and which no block reads.
+    if (i < static_cast<std::size_t>(epsilon_count(lmi.params)) && !epsilon_used(lmi.params, static_cast<int>(i)))
+      d.epsilon[i] = std::numeric_limits<double>::quiet_NaN();
   }
   return d;
 }
@@ -328,19 +422,36 @@ Eigen::VectorXd pack(const Lmi& lmi, const Decision& d) {
 
 namespace {
 
-// Writes the upper-triangle block table of (31) into a 10n x 10n (sound form: 12n x 12n) matrix
-// through `put`, which receives (block row, block col, n x n terms); the caller mirrors it.
-template <class Put>
-void for_each_block_of_M(const Decision& d, const LmiParams& p, Put put) {
+// Writes the upper-triangle block table of (31) through `put`, which receives (block row, block
+// col in MODEL.md numbering, n x n terms); the caller places and mirrors it. With the polytopic
+// bound blocks 6 and 8 and the (eps3 + eps4) M terms are absent and `D` (the vertex matrix)
+// adds P2 D to block (1,2) and P3 D + (P3 D)^T to (2,2); kMagnitude passes |P2| |D| and
+// |P3| |D| for those, the magnitudes of the products' terms.
+template <bool kMagnitude, class Put>
+void for_each_block_of_M(const Decision& d, const LmiParams& p, const Eigen::MatrixXd* D, Put put) {
   const int n = static_cast<int>(d.P1.rows());
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   const auto& e = d.epsilon;
+  const bool norm = p.rate_bound == RateBound::Norm;
   const Eigen::MatrixXd Y15 = p.layout == LmiLayout::AsPrinted ? Eigen::MatrixXd(d.Y.transpose()) : d.Y;
   using Terms = std::vector<Eigen::MatrixXd>;
   // Each term is passed separately so the magnitude route can sum |term|.
-  Terms pi11{-d.X, -d.X.transpose(), (e[2] * p.M1) * I, (e[3] * p.M1) * I, d.gamma * I};
+  Terms pi11{-d.X, -d.X.transpose(), d.gamma * I};
   Terms b12{d.P1, -d.Y};
-  Terms pi22{d.P2, d.P2.transpose(), (e[2] * p.M2) * I, (e[3] * p.M2) * I, d.gamma * I};
+  Terms pi22{d.P2, d.P2.transpose(), d.gamma * I};
+  if (norm) {
+    pi11.push_back((e[2] * p.M1) * I);
+    pi11.push_back((e[3] * p.M1) * I);
+    pi22.push_back((e[2] * p.M2) * I);
+    pi22.push_back((e[3] * p.M2) * I);
+  } else {
+    if (D == nullptr) throw std::logic_error("assemble_M: the polytopic bound needs a vertex matrix");
+    const Eigen::MatrixXd P2D = kMagnitude ? Eigen::MatrixXd(d.P2.cwiseAbs() * D->cwiseAbs()) : Eigen::MatrixXd(d.P2 * *D);
+    const Eigen::MatrixXd P3D = kMagnitude ? Eigen::MatrixXd(d.P3.cwiseAbs() * D->cwiseAbs()) : Eigen::MatrixXd(d.P3 * *D);
+    b12.push_back(P2D);
+    pi22.push_back(P3D);
+    pi22.push_back(P3D.transpose());
+  }
   const bool sound = p.form == LmiForm::Sound;
   if (sound) {
     const double delta_sq = p.delta * p.delta;
@@ -358,18 +469,18 @@ void for_each_block_of_M(const Decision& d, const LmiParams& p, Put put) {
   put(1, 3, Terms{d.X.transpose()});
   put(1, 4, Terms{d.P2});
   put(1, 5, Terms{Y15});
-  put(1, 6, Terms{d.P2});
+  if (norm) put(1, 6, Terms{d.P2});
   put(2, 2, pi22);
   put(2, 7, Terms{d.P2.transpose()});
-  put(2, 8, Terms{d.P3});
+  if (norm) put(2, 8, Terms{d.P3});
   put(2, 9, Terms{I});
   put(2, 10, Terms{I});
   put(3, 3, Terms{-e[4] * I});
   put(4, 4, Terms{-e[5] * I});
   put(5, 5, Terms{-e[5] * I});
-  put(6, 6, Terms{-e[2] * I});
+  if (norm) put(6, 6, Terms{-e[2] * I});
   put(7, 7, Terms{-e[4] * I});
-  put(8, 8, Terms{-e[3] * I});
+  if (norm) put(8, 8, Terms{-e[3] * I});
   put(9, 9, Terms{-e[0] * I});
   put(10, 10, Terms{-e[1] * I});
   if (sound) {
@@ -381,11 +492,17 @@ void for_each_block_of_M(const Decision& d, const LmiParams& p, Put put) {
 }
 
 template <bool kMagnitude>
-Eigen::MatrixXd assemble(const Decision& d, const LmiParams& p) {
+Eigen::MatrixXd assemble(const Decision& d, const LmiParams& p, const RateVertex* vertex) {
   const int n = static_cast<int>(d.P1.rows());
   const int m = m_block_count(p) * n;
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(m, m);
-  for_each_block_of_M(d, p, [&](int br, int bc, const std::vector<Eigen::MatrixXd>& terms) {
+  Eigen::MatrixXd D;
+  if (vertex != nullptr) {
+    if (n != 4) throw std::logic_error("assemble_M: a vertex matrix needs n = 4");
+    D = vertex->D;
+  }
+  for_each_block_of_M<kMagnitude>(d, p, vertex != nullptr ? &D : nullptr,
+                                  [&](int br, int bc, const std::vector<Eigen::MatrixXd>& terms) {
     Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(n, n);
     for (const auto& t : terms) {
       if (kMagnitude) {
@@ -394,18 +511,21 @@ Eigen::MatrixXd assemble(const Decision& d, const LmiParams& p) {
         sum += t;
       }
     }
-    M.block((br - 1) * n, (bc - 1) * n, n, n) = sum;
-    if (br != bc) M.block((bc - 1) * n, (br - 1) * n, n, n) = sum.transpose();
+    const int r = m_block_position(p, br), c = m_block_position(p, bc);
+    M.block(r * n, c * n, n, n) = sum;
+    if (br != bc) M.block(c * n, r * n, n, n) = sum.transpose();
   });
   return M;
 }
 
 }  // namespace
 
-Eigen::MatrixXd assemble_M(const Decision& d, const LmiParams& params) { return assemble<false>(d, params); }
+Eigen::MatrixXd assemble_M(const Decision& d, const LmiParams& params, const RateVertex* vertex) {
+  return assemble<false>(d, params, vertex);
+}
 
-Eigen::MatrixXd assemble_M_magnitude(const Decision& d, const LmiParams& params) {
-  return assemble<true>(d, params);
+Eigen::MatrixXd assemble_M_magnitude(const Decision& d, const LmiParams& params, const RateVertex* vertex) {
+  return assemble<true>(d, params, vertex);
 }
 
 Gains extract_gains(const Decision& d) {

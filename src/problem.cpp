@@ -27,6 +27,7 @@
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/sha256.hpp"
 #include "format.hpp"
+#include "directed_rounding.hpp"
 
 namespace helisynth {
 namespace {
@@ -166,17 +167,23 @@ EpsilonSpec read_interval(const json& value, const std::string& path) {
 }
 
 // lmi.epsilon: `count` entries (6 for the paper form, 8 for the sound form), each a number or
-// {min, max}; or one {min, max} object for every multiplier the form uses.
+// {min, max}; or one {min, max} object for every multiplier the form uses. With the polytopic
+// rate bound, entries 3 and 4 (eps3, eps4) do not enter the LMI and must be null.
 std::array<EpsilonSpec, kMaxEpsilon> read_epsilon(const json& value, const std::string& path,
-                                                  int count, LmiForm form) {
+                                                  const LmiParams& lmi) {
+  const int count = epsilon_count(lmi);
+  const bool polytopic = lmi.rate_bound == RateBound::Polytopic;
   std::array<EpsilonSpec, kMaxEpsilon> eps{};
   if (value.is_object()) {
     eps.fill(read_interval(value, path));
-    for (int i = count; i < kMaxEpsilon; ++i) eps[static_cast<std::size_t>(i)] = EpsilonSpec{};
+    for (int i = 0; i < kMaxEpsilon; ++i)
+      if (!epsilon_used(lmi, i)) eps[static_cast<std::size_t>(i)] = EpsilonSpec{};
     return eps;
   }
-  const std::string what = std::to_string(count) + " entries for the " + to_string(form) +
-                           " form (eps1..eps" + std::to_string(count) + ")";
+  const std::string form_text = std::string(to_string(lmi.form)) + " form" +
+                                (polytopic ? " with the polytopic rate bound" : "");
+  const std::string what = std::to_string(count) + " entries for the " + form_text + " (eps1..eps" +
+                           std::to_string(count) + (polytopic ? ", entries 3 and 4 null" : "") + ")";
   if (!value.is_array()) {
     throw InputError(path, "expected a list of " + what +
                                ", each a number or a {min, max} object, or one {min, max} object; got " +
@@ -187,6 +194,19 @@ std::array<EpsilonSpec, kMaxEpsilon> read_epsilon(const json& value, const std::
   }
   for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
     const std::string at = child(path, i);
+    const bool used = epsilon_used(lmi, static_cast<int>(i));
+    if (!used) {
+      if (!value[i].is_null()) {
+        throw InputError(at, "eps" + std::to_string(i + 1) + " does not enter the " + form_text +
+                                 " (MODEL.md 4c): it must be null, got " + describe(value[i]));
+      }
+      continue;
+    }
+    if (value[i].is_null()) {
+      throw InputError(at, "eps" + std::to_string(i + 1) + " enters the " + form_text +
+                               ": expected a number or a {min, max} object, got null (null is "
+                               "only for entries 3 and 4 with lmi.rate_bound \"polytopic\")");
+    }
     if (value[i].is_object()) {
       eps[i] = read_interval(value[i], at);
     } else {
@@ -194,6 +214,48 @@ std::array<EpsilonSpec, kMaxEpsilon> read_epsilon(const json& value, const std::
     }
   }
   return eps;
+}
+
+// a_i of MODEL.md 4a in floating point, with a proven bound on |fl(a_i) - a_i| for the inertia
+// as written in decimal. a1 = (Jyy - Jzz) / Jxx is formed from three numbers each read with one
+// rounding, one subtraction, one division: fl(a1) = (Jyy (1 + d1) - Jzz (1 + d2)) (1 + d3) /
+// (Jxx (1 + d4)) (1 + d5) with |d_k| <= u, so |fl(a1) - a1| <= gamma_5 (|Jyy| + |Jzz|) / Jxx
+// (Higham, Lemma 3.1; the difference may cancel, so the bound is relative to the sum). The
+// bound is evaluated from the floating-point values with gamma_7 and upward rounding, which
+// covers |J| versus |fl(J)| and the rounding of evaluating it.
+void polytopic_coefficients(const Airframe& airframe, LmiParams& lmi) {
+  const Eigen::Vector3d& J = airframe.inertia;
+  for (int i = 0; i < 3; ++i) {
+    const double ja = J(i), jb = J((i + 1) % 3), jc = J((i + 2) % 3);
+    lmi.rate_coefficients(i) = (jb - jc) / ja;
+    lmi.rate_coefficient_error(i) =
+        detail::mul_up(detail::gamma_up(7), detail::div_up(detail::add_up(std::fabs(jb), std::fabs(jc)), ja));
+  }
+}
+
+// lmi.rate_bound and what the polytopic bound needs: the derived rate box (lmi.lipschitz.rates),
+// the corrected layout, 4 channels (D couples the channels).
+void read_rate_bound(const json& object, const std::string& path, const Airframe& airframe,
+                     LmiParams& lmi) {
+  const json* bound = member(object, "rate_bound");
+  if (bound == nullptr) return;
+  const std::string at = child(path, "rate_bound");
+  lmi.rate_bound = choice<RateBound>(*bound, at);
+  if (lmi.rate_bound == RateBound::Norm) return;
+  if (!lmi.rate_box) {
+    throw InputError(at, "the polytopic rate bound needs lmi.lipschitz.rates (the vertex matrices "
+                         "are formed from the airframe over the rate box), got typed-in M1, M2");
+  }
+  if (lmi.layout != LmiLayout::Corrected) {
+    throw InputError(child(path, "layout"),
+                     "the polytopic rate bound is defined in the corrected layout only (MODEL.md 4c), got \"" +
+                         std::string(enum_name(lmi.layout)) + "\"");
+  }
+  if (lmi.channels != kHelicopterChannels) {
+    throw InputError(child(path, "channels"), "the polytopic rate bound needs lmi.channels = 4, got " +
+                                                  std::to_string(lmi.channels));
+  }
+  polytopic_coefficients(airframe, lmi);
 }
 
 int read_channels(const json& value, const std::string& path) {
@@ -310,8 +372,9 @@ LmiParams read_lmi(const json& value, const std::string& path, const Airframe& a
   }
   read_lipschitz_data(object, path, airframe, lmi);
   read_form(object, path, lmi);
+  read_rate_bound(object, path, airframe, lmi);
   if (const json* eps = member(object, "epsilon")) {
-    lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"), epsilon_count(lmi), lmi.form);
+    lmi.epsilon = read_epsilon(*eps, child(path, "epsilon"), lmi);
   }
   return lmi;
 }
@@ -499,6 +562,13 @@ int epsilon_count(const LmiParams& params) { return params.form == LmiForm::Soun
 const char* to_string(Objective objective) { return enum_name(objective); }
 
 const char* to_string(LmiForm form) { return enum_name(form); }
+
+const char* to_string(RateBound bound) { return enum_name(bound); }
+
+bool epsilon_used(const LmiParams& params, int i) {
+  if (i < 0 || i >= epsilon_count(params)) return false;
+  return !(params.rate_bound == RateBound::Polytopic && (i == 2 || i == 3));
+}
 
 const char* to_string(Law law) { return enum_name(law); }
 

@@ -21,6 +21,8 @@ bool lifted(const AffineBlock& full, const AffineBlock& reduced, int n) {
 bool is_reducible(const Lmi& lmi) {
   if (lmi.variables.n < 2 || !lmi.block_weight.empty() || !lmi.norm_weight.empty()) return false;
   if (lmi.params.channels != lmi.variables.n) return false;
+  // D_v of the polytopic bound couples the channels: no symmetry reduction (MODEL.md 4c).
+  if (lmi.params.rate_bound == RateBound::Polytopic) return false;
   const Lmi ref = build_lmi(lmi.params);
   if (ref.variables.count != lmi.variables.count || ref.blocks.size() != lmi.blocks.size()) return false;
   for (std::size_t k = 0; k < ref.blocks.size(); ++k) {

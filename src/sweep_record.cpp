@@ -1,6 +1,7 @@
 // A sweep point's record (sweep_record.hpp).
 #include "helisynth/sweep_record.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace helisynth {
@@ -48,8 +49,14 @@ json to_json(const SweepRecord& r) {
 }
 
 json eps_json(const Certificate& cert) {
-  // The form's multipliers: six (paper form) or eight (sound form).
-  return std::vector<double>(cert.decision.epsilon.begin(), cert.decision.epsilon.begin() + cert.epsilon_count);
+  // The form's multipliers: six (paper form) or eight (sound form); null where the form does
+  // not use one (eps3, eps4 of the polytopic rate bound: NaN in the certificate's decision).
+  json eps = json::array();
+  for (int i = 0; i < cert.epsilon_count; ++i) {
+    const double e = cert.decision.epsilon[static_cast<std::size_t>(i)];
+    eps.push_back(std::isnan(e) ? json(nullptr) : json(e));
+  }
+  return eps;
 }
 
 std::string replay_failure_text(const Failure& f) {

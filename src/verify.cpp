@@ -39,6 +39,7 @@ using nlohmann::json;
 using detail::add_down;
 using detail::add_up;
 using detail::div_down;
+using detail::div_up;
 using detail::kEta;
 using detail::kInf;
 using detail::kUnitRoundoff;
@@ -184,15 +185,26 @@ void check_epsilon(const Certificate& cert, const LmiParams& params, Checks& out
     const EpsilonSpec& spec = params.epsilon[i];
     const double e = d.epsilon[i];
     const std::string name = "eps" + std::to_string(i + 1);
-    if (!spec.free && e != spec.value) {
+    const bool used = epsilon_used(params, static_cast<int>(i));
+    if (!used) {
+      if (!std::isnan(e)) bad = name + " = " + num(e) + " is recorded, but the polytopic rate bound does not use it (must be null)";
+      continue;
+    }
+    if (std::isnan(e)) {
+      bad = name + " is null, but the " + std::string(to_string(params.form)) + " form uses it";
+    } else if (!spec.free && e != spec.value) {
       bad = name + " = " + num(e) + " but the problem fixes it to " + num(spec.value);
     } else if (spec.free && !(e >= spec.min && e <= spec.max)) {
       bad = name + " = " + num(e) + " is outside the problem's [" + num(spec.min) + ", " +
             num(spec.max) + "]";
     }
   }
-  const std::vector<double> eps(d.epsilon.begin(), d.epsilon.begin() + count);
-  out.add("epsilon", bad.empty(), bad.empty() ? "eps = " + vec_text(eps) : bad);
+  std::string text = "eps = [";
+  for (int i = 0; i < count; ++i) {
+    const double e = d.epsilon[static_cast<std::size_t>(i)];
+    text += (i ? ", " : "") + (std::isnan(e) ? std::string("null") : num(e));
+  }
+  out.add("epsilon", bad.empty(), bad.empty() ? text + "]" : bad);
 }
 
 double gamma_up(int k) { return detail::gamma_up(k); }
@@ -227,13 +239,25 @@ DefinitenessProof report_definite(const std::string& name, const std::string& cl
 
 // What definiteness of M means, per form.
 std::string m_claim(const LmiParams& params) {
+  if (params.rate_bound == RateBound::Polytopic) {
+    return std::string("M_v(x) < 0 at all 64 vertices of the polytopic bound (MODEL.md 4c") +
+           (params.form == LmiForm::Sound ? ", sound form 4b" : ", paper form") + ")";
+  }
   return params.form == LmiForm::Sound ? "M(x) < 0 of the sound form (MODEL.md 4b), i.e. -M(x) > 0"
                                        : "M(x) < 0 of (31), i.e. -M(x) > 0";
 }
 
 // The rounding count of forming an entry of M (assemble_M), for gamma_k below.
 int m_rounding_count(const LmiParams& params) {
-  if (params.form == LmiForm::Paper && params.decay_rate == 0.0) return 6;
+  if (params.form == LmiForm::Paper && params.decay_rate == 0.0 && params.rate_bound == RateBound::Norm) return 6;
+  // The polytopic bound drops the eps3 M2, eps4 M2 terms and adds P2 D_v to block (1,2) and
+  // P3 D_v + (P3 D_v)^T to Pi22, each entry of a product a sum of at most 2 products (a column
+  // of D_v has 2 non-zeros): counted as elementary terms, Pi22's diagonal of the sound form
+  // with a decay rate then has 10 terms (P2 twice, gamma, eps7 delta^2, eps8 delta^2, 2 alpha
+  // P3, 2 + 2 products of P3 and D_v), 9 additions and at most 4 roundings in a term: gamma_13
+  // sum |t|, and the magnitude sum |P3| |D_v| etc. is formed with at most 10 roundings of its
+  // own; gamma_24 covers gamma_13 / (1 - gamma_10). The error of D_v itself (its entries
+  // a_i * rate) is data, bounded separately (vertex_data_error).
   // Pi22's diagonal of the sound form with a decay rate is the longest sum: two entries of P2,
   // eps3 M2, eps4 M2, gamma, eps7 delta^2, eps8 delta^2, 2 alpha P3: 8 terms, 7 additions. A
   // term has at most 4 roundings (eps7 and delta read from decimal text, delta * delta, the
@@ -242,7 +266,77 @@ int m_rounding_count(const LmiParams& params) {
   return 24;
 }
 
+// Entrywise bound on M_v(exact D) - M_v(fl D) for one vertex: the data error of D_v (its
+// entries fl(a_i * rate), rate_vertices' D_error E) enters P2 D_v in block (1,2) and
+// P3 D_v + (P3 D_v)^T in (2,2), so it is at most |P2| E there and |P3| E + (|P3| E)^T in
+// (2,2), mirrored. Evaluated in floating point (each entry a sum of at most 2 products) and
+// raised by gamma_4, then one ulp and one eta.
+MatrixXd vertex_data_error(const Decision& d, const LmiParams& params, const RateVertex& v) {
+  const Index n = d.P1.rows();
+  const int m = m_block_count(params) * static_cast<int>(n);
+  MatrixXd err = MatrixXd::Zero(m, m);
+  const MatrixXd E = v.D_error;
+  const double g = 1.0 + gamma_up(4);
+  const auto raise = [g](MatrixXd A) {
+    for (Index j = 0; j < A.cols(); ++j)
+      for (Index i = 0; i < A.rows(); ++i) A(i, j) = A(i, j) == 0.0 ? 0.0 : next_up(next_up(A(i, j) * g) + kEta);
+    return A;
+  };
+  const MatrixXd e12 = raise(d.P2.cwiseAbs() * E);
+  const MatrixXd p3e = d.P3.cwiseAbs() * E;
+  const MatrixXd e22 = raise(p3e + p3e.transpose());
+  const Index b1 = m_block_position(params, 1) * n, b2 = m_block_position(params, 2) * n;
+  err.block(b1, b2, n, n) = e12;
+  err.block(b2, b1, n, n) = e12.transpose();
+  err.block(b2, b2, n, n) = e22;
+  return err;
+}
+
+// One M block: -M proven positive definite with the rounding of forming it (and, for a vertex
+// block, the data error of D_v) in the entry error.
+DefinitenessProof prove_M_block(const Decision& d, const LmiParams& params, const RateVertex* v, MatrixXd& A) {
+  A = -assemble_M(d, params, v);  // negation is exact
+  const MatrixXd mag = assemble_M_magnitude(d, params, v);
+  const double g6 = gamma_up(m_rounding_count(params));
+  MatrixXd err(mag.rows(), mag.cols());
+  for (Index j = 0; j < mag.cols(); ++j)
+    for (Index i = 0; i < mag.rows(); ++i) err(i, j) = next_up(next_up(g6 * mag(i, j)) + kEta);
+  if (v != nullptr) {
+    const MatrixXd data = vertex_data_error(d, params, *v);
+    for (Index j = 0; j < err.cols(); ++j)
+      for (Index i = 0; i < err.rows(); ++i) err(i, j) = add_up(err(i, j), data(i, j));
+  }
+  return prove_positive_definite(A, err);
+}
+
 void check_lmi_M(const Decision& d, const LmiParams& params, Checks& out, Enclosures& enc) {
+  if (params.rate_bound == RateBound::Polytopic) {
+    // Every one of the 64 vertex blocks, re-formed from the embedded problem's airframe and
+    // rate box; one check, naming the first block that fails and the smallest margin.
+    double worst = kInf;
+    std::string worst_name, failed;
+    for (const RateVertex& v : rate_vertices(params)) {
+      MatrixXd A;
+      const DefinitenessProof p = prove_M_block(d, params, &v, A);
+      if (!p.proven) {
+        if (failed.empty()) failed = v.name + ": " + p.detail;
+        continue;
+      }
+      enc.push_back({v.name, enclosure_of(p, A)});
+      if (p.lower_bound < worst) {
+        worst = p.lower_bound;
+        worst_name = v.name;
+      }
+    }
+    if (failed.empty()) {
+      out.add("lmi-M", true, "proven margin " + sci_lower(worst) + " <= -lambda_max(M_v) for all 64 vertex "
+              "blocks (smallest at " + worst_name + "): " + m_claim(params) +
+              " [entry error: rounding of forming M_v and the data error of D_v's entries a_i * rate]");
+    } else {
+      out.add("lmi-M", false, m_claim(params) + " not proven at " + failed);
+    }
+    return;
+  }
   const MatrixXd A = -assemble_M(d, params);  // negation is exact
   // Rounding of forming M (paper form, no decay rate). Every entry is a floating-point sum,
   // left to right from an exact 0 + t1, of at most 5 terms (the Pi11 and Pi22 diagonals: two
@@ -571,7 +665,30 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
         e(i, j) = b.F0(i, j) == 0.0 ? 0.0 : next_up(next_up(g5 * std::fabs(b.F0(i, j))) + kEta);
     F0_error.push_back(std::move(e));
   }
-  const DualProof p = prove_infeasible(lmi, Z, F0_error, gamma_up(longer ? 3 : 2));
+  // With the polytopic bound the vertex blocks' coefficients include the entries of D_v,
+  // fl(a_i * rate), each stored unmerged (no other coefficient of the same variable lands on
+  // the same entry: the diagonal of D_v is zero) or doubled exactly; their relative error is
+  // at most D_error / |D|. A D_v entry computed as 0 with a non-zero error bound (a_i
+  // cancelling to 0 in floating point) has no relative bound: the proof is then refused.
+  double coefficient_rtol = gamma_up(longer ? 3 : 2);
+  std::string degenerate;
+  for (const RateVertex& v : rate_vertices(params)) {
+    for (Index j = 0; j < 4; ++j)
+      for (Index i = 0; i < 4; ++i) {
+        if (v.D_error(i, j) == 0.0) continue;
+        if (v.D(i, j) == 0.0) {
+          degenerate = v.name;
+          continue;
+        }
+        coefficient_rtol = std::max(coefficient_rtol, div_up(v.D_error(i, j), std::fabs(v.D(i, j))));
+      }
+  }
+  if (!degenerate.empty()) {
+    out.add("dual", false, "infeasibility not proven: a coefficient a_i of the airframe rounds to 0 in floating "
+            "point, so the vertex blocks' data error (at " + degenerate + ") has no relative bound");
+    return std::nullopt;
+  }
+  const DualProof p = prove_infeasible(lmi, Z, F0_error, coefficient_rtol);
   const std::string numbers =
       "sum <Z,F0> >= " + sci6(p.objective_lower) + ", |r|_2 <= " + sci6(p.residual_l2_upper) +
       ", proven radius " + sci6(p.radius) +
@@ -586,8 +703,9 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
     out.add("dual", true,
             numbers + " >= problem radius " + detail::sci3(params.radius) +
                 ": infeasible within radius " + detail::sci3(params.radius) + " (no x with |x|_2 <= " +
-                detail::sci3(params.radius) + " satisfies LMI (31) strictly; the LMI may be feasible "
-                "outside that ball)");
+                detail::sci3(params.radius) + " satisfies LMI (31) strictly" +
+                (params.rate_bound == RateBound::Polytopic ? " at all 64 vertex blocks" : "") +
+                "; the LMI may be feasible outside that ball)");
   } else {
     out.add("dual", false,
             "infeasibility proven only within |x|_2 <= " + detail::sci3(p.radius) +
@@ -678,6 +796,28 @@ std::string box_text(const std::optional<Eigen::Vector3d>& rates, const std::opt
   return text;
 }
 
+// The vertex blocks the certificate records must be exactly those re-formed from the embedded
+// problem (names, order and the six signed rate values of each).
+bool check_vertices(const Certificate& cert, const LmiParams& params, Checks& out) {
+  const std::vector<RateVertex> vs = rate_vertices(params);
+  const auto& rec = cert.lmi_data.vertices;
+  std::string bad;
+  if (rec.size() != vs.size()) {
+    bad = std::to_string(rec.size()) + " vertices recorded, the problem's rate box has " + std::to_string(vs.size());
+  }
+  for (std::size_t k = 0; k < vs.size() && bad.empty(); ++k) {
+    if (rec[k].first != vs[k].name) {
+      bad = "vertex " + std::to_string(k) + " is recorded as '" + rec[k].first + "', the problem's is '" + vs[k].name + "'";
+    } else if (rec[k].second != vs[k].rates) {
+      bad = "vertex " + vs[k].name + " records rates " + vec_text({rec[k].second.begin(), rec[k].second.end()}) +
+            ", the problem's rate box gives " + vec_text({vs[k].rates.begin(), vs[k].rates.end()});
+    }
+  }
+  out.add("vertices", bad.empty(),
+          bad.empty() ? "the 64 recorded vertices (names and signed rates) are those of the problem's rate box" : bad);
+  return bad.empty();
+}
+
 // The form label and the domain the certificate claims must be the digest-protected embedded
 // problem's: a relabelled form would be checked as the wrong LMI, an enlarged box would claim
 // a domain the LMI data was not derived over.
@@ -689,12 +829,17 @@ bool check_form(const Certificate& cert, const LmiParams& params, Checks& out) {
           to_string(params.form) + "'";
   } else if (d.rates.has_value() != params.rate_box.has_value() || (d.rates && *d.rates != *params.rate_box)) {
     bad = "recorded rate box differs from the embedded problem's lmi.lipschitz.rates";
+  } else if (d.rate_bound != params.rate_bound) {
+    bad = "recorded rate bound '" + std::string(to_string(d.rate_bound)) + "' differs from the embedded problem's '" +
+          to_string(params.rate_bound) + "'";
   } else if (d.attitude.has_value() != params.attitude_box.has_value() ||
              (d.attitude && *d.attitude != *params.attitude_box)) {
     bad = "recorded attitude box differs from the embedded problem's lmi.lipschitz.attitude";
   }
   const std::string version = cert.format_version < 2 ? " (format version 1: read as the paper form, version-1 fields)" : "";
-  out.add("form", bad.empty(), bad.empty() ? std::string(to_string(params.form)) + " form" + version : bad);
+  const std::string bound = params.rate_bound == RateBound::Polytopic ? ", polytopic rate bound" : "";
+  out.add("form", bad.empty(), bad.empty() ? std::string(to_string(params.form)) + " form" + bound + version : bad);
+  if (bad.empty() && params.rate_bound == RateBound::Polytopic) return check_vertices(cert, params, out);
   return bad.empty();
 }
 

@@ -28,6 +28,9 @@ struct LmiData {
   double delta = 0.0;  // sound form only (written as null for the paper form)
   std::optional<Eigen::Vector3d> rates;
   std::optional<Eigen::Vector2d> attitude;
+  RateBound rate_bound = RateBound::Norm;
+  // Polytopic bound: the vertex blocks' names and six signed rate values (rate_vertices).
+  std::vector<std::pair<std::string, std::array<double, 6>>> vertices;
 };
 
 /// The LMI data of `params`, as a certificate records it.
@@ -43,6 +46,7 @@ struct Certificate {
   double t = 0.0;
   double t_lower = 0.0;
   Decision decision;
+  // An unused entry (eps3, eps4 of the polytopic bound) is NaN here and null in the file.
   int epsilon_count = 6;  // entries of decision.epsilon the file carries (the form's count)
   Gains gains;
   std::vector<std::string> block_names;

@@ -143,6 +143,14 @@ struct EnumNames<LmiForm> {
   }};
 };
 
+template <>
+struct EnumNames<RateBound> {
+  static constexpr std::array<std::pair<RateBound, const char*>, 2> table{{
+      {RateBound::Norm, "norm"},
+      {RateBound::Polytopic, "polytopic"},
+  }};
+};
+
 // ObserverInit::Explicit is written as an object {x1hat, x2hat}, never as a name.
 template <>
 struct EnumNames<ObserverInit> {

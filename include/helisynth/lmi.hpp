@@ -2,7 +2,9 @@
 // LMI (31) of MODEL.md section 4 in affine form  F_k(x) = F_k0 + sum_i x_i F_ki <= 0.
 //
 // Blocks, all in "negative (semi)definite" form:
-//   "M"          M(x) of (31), 10n x 10n (paper form) or 12n x 12n (sound form, MODEL.md 4b:
+//   "M" or the 64 "M[s1..s6]" of the polytopic rate bound (MODEL.md 4c: blocks 6, 8 and the
+//                (eps3 + eps4) M terms dropped, P2 D_v in (1,2), sym(P3 D_v) in (2,2))
+//                M(x) of (31), 10n x 10n (paper form) or 12n x 12n (sound form, MODEL.md 4b:
 //                blocks (1,11) P1, (2,12) P2^T, (11,11) -eps7 I, (12,12) -eps8 I, and
 //                (eps7 + eps8) delta^2 I in Pi22); lmi.decay_rate alpha adds 2 alpha P1,
 //                2 alpha P2, 2 alpha P3 to blocks (1,1), (1,2), (2,2)   relaxed by feasp's t
@@ -90,17 +92,39 @@ Lmi build_lmi(const LmiParams& params);
 Decision unpack(const Lmi& lmi, const Eigen::VectorXd& x);
 Eigen::VectorXd pack(const Lmi& lmi, const Decision& d);
 
-/// Number of n x n block rows of M: 10 (paper form) or 12 (sound form).
+/// Number of n x n block rows of M: 10 (paper form) or 12 (sound form); 2 fewer with the
+/// polytopic rate bound (blocks 6 and 8 absent).
 int m_block_count(const LmiParams& params);
 
+/// 0-based position of block k (MODEL.md numbering, 1-based) in M: k - 1, or with the
+/// polytopic bound the position after blocks 6 and 8 are dropped (std::logic_error for those).
+int m_block_position(const LmiParams& params, int k);
+
+/// One vertex of the polytopic bound (MODEL.md 4c): the product of one vertex of each row
+/// polytope of D over the rate box.
+struct RateVertex {
+  std::string name;             // "M[s1s2s3s4s5s6]", the signs of (q, r) of row p, (p, r) of
+                                // row q, (p, q) of row r
+  std::array<double, 6> rates;  // the six signed rate values, in the same order
+  Eigen::Matrix4d D;            // fl(a_i * rate) (altitude row and column 0)
+  Eigen::Matrix4d D_error;      // proven entrywise bound on |D - D_exact| for the airframe and
+                                // rate box as written in decimal
+};
+
+/// The 64 vertices of the polytopic bound ('+' before '-', the first sign outermost, as in
+/// scripts/reference_lmi.py); empty with the norm bound.
+std::vector<RateVertex> rate_vertices(const LmiParams& params);
+
 /// M(x) of (31) assembled directly from the block table of MODEL.md (a second route to the
-/// affine builder, used by the verifier and the tests).
-Eigen::MatrixXd assemble_M(const Decision& d, const LmiParams& params);
+/// affine builder, used by the verifier and the tests). With the polytopic bound, the vertex
+/// block of `vertex` (required then).
+Eigen::MatrixXd assemble_M(const Decision& d, const LmiParams& params, const RateVertex* vertex = nullptr);
 
 /// Entrywise sum of the magnitudes of the terms that make up each entry of assemble_M
 /// (e.g. 2|X_ii| + eps3 M1 + eps4 M1 + gamma on the Pi11 diagonal): the scale of the rounding
 /// error of forming M in floating point, for the rigorous checks.
-Eigen::MatrixXd assemble_M_magnitude(const Decision& d, const LmiParams& params);
+Eigen::MatrixXd assemble_M_magnitude(const Decision& d, const LmiParams& params,
+                                     const RateVertex* vertex = nullptr);
 
 /// L1 = P1^-1 X, L2 = P3^-1 Y^T (Theorem 1).
 Gains extract_gains(const Decision& d);

@@ -38,6 +38,11 @@ enum class LmiLayout { Corrected, AsPrinted };
 /// layout with the attitude kinematics f1 = I + Delta bounded by delta (blocks 11, 12).
 enum class LmiForm { Paper, Sound };
 
+/// How F = f2(x2) - f2(x2hat) enters (31): Norm bounds it by M2 (blocks 6 and 8, eps3 and
+/// eps4); Polytopic writes F = D x2til with D in the product of the three row polytopes over the
+/// rate box (MODEL.md 4c): one M block per vertex D_v (64), eps3 and eps4 unused.
+enum class RateBound { Norm, Polytopic };
+
 /// The multipliers: eps1..eps6 of (31), eps7, eps8 of the sound form's blocks 11, 12.
 inline constexpr int kMaxEpsilon = 8;
 
@@ -52,6 +57,11 @@ struct LmiParams {
   std::optional<Eigen::Vector2d> attitude_box;
   double delta = 0.0;  // sound form only: |Delta(x1)|_2 <= delta on the certified domain
   LmiForm form = LmiForm::Paper;
+  RateBound rate_bound = RateBound::Norm;
+  // Polytopic bound only: a_i of MODEL.md 4a in floating point (a1 = (Jyy - Jzz)/Jxx, ...) and
+  // proven bounds on |fl(a_i) - a_i| for the airframe's inertia as written (problem.cpp).
+  Eigen::Vector3d rate_coefficients = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rate_coefficient_error = Eigen::Vector3d::Zero();
   double decay_rate = 0.0;  // alpha >= 0: 2 alpha P added to the quadratic form of V3'
   std::array<EpsilonSpec, kMaxEpsilon> epsilon{};  // entries past epsilon_count() unused
   Objective objective = Objective::Feasibility;
@@ -124,8 +134,13 @@ std::string problem_digest(const nlohmann::json& doc);
 /// How many multipliers the form uses: 6 (paper) or 8 (sound).
 int epsilon_count(const LmiParams& params);
 
+/// Whether eps_{i+1} (0-based i) enters the form's LMI: i < epsilon_count, except eps3 and eps4
+/// with the polytopic rate bound (written null there, in problem files and certificates).
+bool epsilon_used(const LmiParams& params, int i);
+
 const char* to_string(Objective);
 const char* to_string(LmiForm);
+const char* to_string(RateBound);
 const char* to_string(Law);
 
 }  // namespace helisynth

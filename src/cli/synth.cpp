@@ -1,5 +1,6 @@
 // helisynth synth: solve LMI (31) for a problem file and write its certificate.
 #include <cstdint>
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -117,6 +118,10 @@ std::string form_line(const LmiParams& p) {
   } else {
     line << "  form: sound (MODEL.md 4b), typed-in delta = " << p.delta << "\n";
   }
+  if (p.rate_bound == RateBound::Polytopic) {
+    line << "  rate bound: polytopic (MODEL.md 4c): 64 vertex blocks, eps3 and eps4 unused; solved in full "
+            "(D_v couples the channels: no n = 1 symmetry reduction)\n";
+  }
   if (p.decay_rate > 0.0) line << "  decay rate alpha = " << p.decay_rate << " (V3' <= -2 alpha V3 is required)\n";
   return line.str();
 }
@@ -188,7 +193,11 @@ int run_synth(const SynthOptions& o) {
         << res.info.seconds * 1e3 << " ms: " << res.info.message << "\n";
     if (res.status == SolveStatus::Feasible) {
       log << "  gamma = " << res.gamma << ", eps = [";
-      for (int i = 0; i < cert.epsilon_count; ++i) log << (i ? ", " : "") << cert.decision.epsilon[static_cast<std::size_t>(i)];
+      for (int i = 0; i < cert.epsilon_count; ++i) {
+        const double e = cert.decision.epsilon[static_cast<std::size_t>(i)];
+        log << (i ? ", " : "");
+        if (std::isnan(e)) log << "null"; else log << e;
+      }
       log << "]\n  L1 =\n" << cert.gains.L1 << "\n  L2 =\n" << cert.gains.L2 << "\n";
     }
     if (res.status == SolveStatus::Infeasible)
