@@ -76,14 +76,14 @@ TEST(PolytopicProblem, FieldDefaultsAndErrors) {
   // Default epsilon, and one {min, max} for every used entry: eps3, eps4 stay out of x.
   json doc = paper_polytopic(0.3);
   doc["lmi"].erase("epsilon");
-  EXPECT_EQ(make_layout(problem_from_json(doc).lmi).count, 4 * 10 + 16 * 3 + 1);  // no free eps
+  EXPECT_EQ(make_layout(problem_from_json(doc).lmi).count, 2 * 10 + 3 * 16 + 1);  // no free eps
   doc["lmi"]["epsilon"] = free_eps();
   const LmiParams all_free = problem_from_json(doc).lmi;
   const VariableLayout L = make_layout(all_free);
   EXPECT_EQ(L.eps[2], -1);
   EXPECT_EQ(L.eps[3], -1);
   EXPECT_GE(L.eps[4], 0);
-  EXPECT_EQ(L.count, 4 * 10 + 16 * 3 + 1 + 4);  // eps1, eps2, eps5, eps6
+  EXPECT_EQ(L.count, 2 * 10 + 3 * 16 + 1 + 4);  // eps1, eps2, eps5, eps6
 
   // A number or a range at entry 3 or 4: an error naming the form.
   doc = paper_polytopic(0.3);
