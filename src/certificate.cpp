@@ -2,6 +2,7 @@
 #include "helisynth/certificate.hpp"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -129,8 +130,13 @@ json to_json(const Certificate& c) {
   j["t_lower"] = c.t_lower;
   j["variables"] = {{"P1", c.decision.P1}, {"P2", c.decision.P2}, {"P3", c.decision.P3},
                     {"X", c.decision.X},   {"Y", c.decision.Y},   {"gamma", c.decision.gamma},
-                    {"epsilon", std::vector<double>(c.decision.epsilon.begin(),
-                                                    c.decision.epsilon.begin() + c.epsilon_count)}};
+                    {"epsilon", json::array()}};
+  // null where the form does not use the multiplier (NaN in the decision: eps3, eps4 of the
+  // polytopic bound).
+  for (int i = 0; i < c.epsilon_count; ++i) {
+    const double e = c.decision.epsilon[static_cast<std::size_t>(i)];
+    j["variables"]["epsilon"].push_back(std::isnan(e) ? json(nullptr) : json(e));
+  }
   // Gains exist only for a feasible point (Theorem 1 needs it).
   j["gains"] = c.status == SolveStatus::Feasible ? json{{"L1", c.gains.L1}, {"L2", c.gains.L2}} : json(nullptr);
   json blocks = json::array();
