@@ -240,7 +240,8 @@ TEST(Docs, UnitsTableCoversEveryColumnOfTheRealOutput) {
   // Every key of synth --json and simulate --json.
   r = run(dir, "synth " + problem + " -o " + dir + "/c2.json -q --json");
   ASSERT_EQ(r.code, 0);
-  for (const auto& [key, unused] : json::parse(r.out).items()) EXPECT_TRUE(documented.count(key)) << "synth --json " << key;
+  const json synth_json = json::parse(r.out);
+  for (const auto& [key, unused] : synth_json.items()) EXPECT_TRUE(documented.count(key)) << "synth --json " << key;
   r = run(dir, "simulate " + problem + " --cert " + dir + "/c.json -q --json");
   ASSERT_EQ(r.code, 0);
   const json sj = json::parse(r.out);

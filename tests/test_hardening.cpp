@@ -962,7 +962,7 @@ TEST_F(Outputs, OutputThatIsAnInputRefused) {
        "-o " + path("p.link") + " is the same file as problem " + problem + tail},
       {"synth " + problem + " -o " + path("p.hard"),
        "-o " + path("p.hard") + " is the same file as problem " + problem + tail},
-      {"export " + problem + " -o " + problem, "-o " + problem + " is the same file as problem " + problem + tail},
+      {"export " + problem + " -o " + problem, "-o " + problem + " is the same file as input " + problem + tail},
       {"simulate " + problem + " --cert " + cert + " --csv " + cert,
        "--csv " + cert + " is the same file as --cert " + cert + tail},
       {"sweep " + problem + " --vary lmi.M2=0.01 -o " + problem,

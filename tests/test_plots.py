@@ -205,8 +205,9 @@ def test_plot_sweep(binary, tmp):
              "-j", "2", "-o", b_csv])
     check(r.returncode == 0, "k1 x k2 sweep exits 0")
     with open(b_csv, encoding="utf-8") as f:
-        head = f.readline().strip().split(",")
-        tb = [float(line.split(",")[head.index("t")]) for line in f if line.strip()]
+        rows = [line for line in f if line.strip() and not line.startswith("#")]  # the sweep's '# {header}' line
+        head = rows[0].strip().split(",")
+        tb = [float(line.split(",")[head.index("t")]) for line in rows[1:]]
     floor = 1e-8 * max([1.0] + [abs(t) for t in tb])  # sweep --gap-tol's default times max(1, |t|)
     check(0 < max(tb) - min(tb) < floor, f"k1 x k2: t* spread {max(tb) - min(tb):.3g} is below the gap "
           f"floor {floor:.3g} (and not zero: there is noise to hide)")
