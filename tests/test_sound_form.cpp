@@ -21,6 +21,7 @@
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/envelope.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/frontier.hpp"
 #include "helisynth/lipschitz.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/problem.hpp"
@@ -87,6 +88,11 @@ TEST(SoundDelta, RejectsBoxesOutsideTheAttitudeDomain) {
 }
 
 json paper_airframe() { return {{"mass", 8}, {"gravity", 9.81}, {"inertia", {0.26, 0.35, 0.29}}}; }
+
+json bundled(const std::string& name) {
+  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + name);
+  return json::parse(in);
+}
 
 // MODEL.md 4b's worked example (CVXOPT and CSDP agree on t* = -0.670445).
 json worked_example() {
@@ -512,6 +518,50 @@ TEST(SoundReference, LargestScaleBracketsTheReferenceFrontiers) {
   EXPECT_EQ(checked, 4);
 }
 
+// near-hover.json's replay peaks at |phi| = 0.0369 rad (max_attitude_ratio 0.369 of 0.1). With
+// the phi bound at 0.03 the LMI is easier (delta shrinks) and the replay leaves the box: a
+// domain failure located on phi, with the measured value and the bound in its reason.
+TEST(SoundReplay, LeavingTheAttitudeBoxIsADomainFailureOnItsChannel) {
+  json doc = bundled("near-hover.json");
+  const Synthesis inside = synthesise(problem_from_json(doc));
+  ASSERT_TRUE(inside.certificate.replay);
+  ASSERT_TRUE(inside.certificate.replay->max_attitude_ratio);
+  const double peak_phi = (*inside.certificate.replay->max_attitude_ratio)(0) * 0.1;
+  EXPECT_GT(peak_phi, 0.03);
+  doc["lmi"]["lipschitz"]["attitude"] = {0.03, 0.1};
+  const Synthesis s = synthesise(problem_from_json(doc));
+  ASSERT_EQ(s.certificate.status, SolveStatus::Feasible);
+  ASSERT_TRUE(s.certificate.replay);
+  const SimulationSummary& r = *s.certificate.replay;
+  EXPECT_FALSE(r.constraints_held);
+  ASSERT_TRUE(r.failure);
+  EXPECT_EQ(r.failure->kind, FailureKind::Domain);
+  EXPECT_EQ(r.failure->channel, "phi");
+  EXPECT_EQ(r.failure->reason.rfind("left the certified domain: |phi| = ", 0), 0u) << r.failure->reason;
+  EXPECT_NE(r.failure->reason.find(" > 0.03"), std::string::npos) << r.failure->reason;
+  EXPECT_GT(r.failure->time, 0.0);
+  // The run stopped at the crossing: its attitude ratio on phi is 1 there (to the locator's accuracy).
+  EXPECT_NEAR((*r.max_attitude_ratio)(0), 1.0, 1e-6);
+}
+
+// frontier --scale lmi.lipschitz.attitude on the sound form, default bracket [1/16, 16]: scales
+// that take the box to pi/2 or beyond count as not feasible. certified.json's rate box with a
+// base attitude box of 0.1 rad: the reference frontier is 0.0403629 to 0.0403637 rad.
+TEST(SoundFrontier, AttitudeScaleBracketsTheReference) {
+  json doc = bundled("certified.json");
+  const json free = {{"min", 0.01}, {"max", 1000}};
+  doc["lmi"]["lipschitz"]["attitude"] = {0.1, 0.1};
+  doc["lmi"]["epsilon"] = {1, 1, free, free, free, free, free, free};
+  FrontierSettings settings;
+  settings.lo = 0.05;
+  settings.tol = 1e-5;
+  const FrontierResult r = find_frontier(doc, {"lmi.lipschitz.attitude"}, settings);
+  EXPECT_GE(r.scale_lo * 0.1, 0.0403629 * (1 - 2e-5));
+  EXPECT_LE(r.scale_lo * 0.1, 0.0403637);
+  EXPECT_GE(r.scale_hi * 0.1, 0.0403629);
+  EXPECT_TRUE(r.monotone);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Through the binary: synth's exit 4 and its recovery hint, envelope.
 
@@ -531,10 +581,6 @@ std::string slurp(const std::string& file) {
 
 void write(const std::string& file, const json& doc) { std::ofstream(file) << doc.dump(2); }
 
-json bundled(const std::string& name) {
-  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + name);
-  return json::parse(in);
-}
 
 // certified.json's replay peaks at |r| = 0.300 rad/s (its description): with the rate box
 // halved (0.25 on r) the LMI only gets easier (M2 shrinks) and the replay leaves the box.
