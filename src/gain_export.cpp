@@ -166,6 +166,22 @@ std::string c_vector(const std::string& name, const std::vector<double>& v, cons
          "] = " + c_array(v) + ";\n";
 }
 
+// What the certificate proves, per form, in comment lines behind `prefix` (no more than that:
+// the paper form derives (31) with f1(x1) = I).
+std::string claim_lines(const GainData& g, const std::string& prefix) {
+  if (g.form == "paper") {
+    return prefix + "The certificate (paper form) proves LMI (31) as the paper derives it, with f1(x1) = I:\n" + prefix +
+           "the observer-error bound is NOT proven where roll or pitch is non-zero.\n";
+  }
+  if (g.rates && g.attitude) {
+    return prefix + "The certificate (sound form, MODEL.md 4b) proves the observer-error bound of Theorem 1\n" + prefix +
+           "for trajectories whose x1 stays in the attitude box and whose x2, x2hat stay in the rate box;\n" +
+           prefix + "that the boxes hold was checked on the certificate's replayed trajectory only.\n";
+  }
+  return prefix + "The certificate (sound form, typed-in M1, M2, delta) proves the observer-error bound of\n" + prefix +
+         "Theorem 1 where those numbers bound the nonlinearity; the tool did not derive them.\n";
+}
+
 std::string to_c(const GainData& g) {
   std::ostringstream o;
   o << "/* helisynth observer gains (helisynth " << g.exporter_version << " export --format c) of a feasible\n"
@@ -174,9 +190,7 @@ std::string to_c(const GainData& g) {
     << " * Observer (MODEL.md 3): x1hat' = f1(x1) x2hat + L1 (x1 - x1hat),\n"
     << " *                        x2hat' = f2(x2hat) + Jbar u + L2 (x1 - x1hat),\n"
     << " * x1 = (h [m], phi, theta, psi [rad]), x2 = (v [m/s], p, q, r [rad/s]).\n"
-    << " * The certificate proves the observer-error bound of LMI (31) in the form named by\n"
-    << " * HELISYNTH_GAINS_FORM for trajectories inside the certified boxes (HELISYNTH_GAINS_HAS_*).\n"
-    << " */\n";
+    << claim_lines(g, " * ") << " */\n";
   o << "#ifndef HELISYNTH_GAINS_H\n#define HELISYNTH_GAINS_H\n\n";
   o << "#define HELISYNTH_GAINS_TOOL_VERSION " << double_quoted(g.exporter_version) << " /* exporting helisynth */\n";
   o << "#define HELISYNTH_GAINS_CERTIFICATE_TOOL_VERSION " << double_quoted(g.certificate_tool_version)
@@ -247,7 +261,8 @@ std::string to_yaml(const GainData& g) {
   o << "  problem_name: " << double_quoted(g.problem_name) << "\n";
   o << "  status: feasible\n";
   o << "  t: " << shortest_decimal(g.t) << "  # the certificate's t (feasp's; < 0)\n";
-  o << "form: " << double_quoted(g.form) << "  # LMI form the certificate proves: sound or paper\n";
+  o << claim_lines(g, "# ");
+  o << "form: " << double_quoted(g.form) << "  # LMI form: sound or paper\n";
   o << "n: " << g.L1.rows() << "  # channels\n";
   o << "L1: " << flow(g.L1) << "  # 1/s, P1^-1 X\n";
   o << "L2: " << flow(g.L2) << "  # 1/s^2, P3^-1 Y^T\n";
@@ -301,7 +316,8 @@ std::string to_matlab(const GainData& g) {
   o << "certificate_sha256 = " << single_quoted_matlab(g.certificate_sha256) << ";  % SHA-256 of the certificate file\n";
   o << "problem_sha256 = " << single_quoted_matlab(g.problem_sha256) << ";  % the certificate's problem digest\n";
   o << "problem_name = " << single_quoted_matlab(g.problem_name) << ";\n";
-  o << "form = " << single_quoted_matlab(g.form) << ";  % LMI form the certificate proves: sound or paper\n";
+  o << claim_lines(g, "% ");
+  o << "form = " << single_quoted_matlab(g.form) << ";  % LMI form: sound or paper\n";
   o << "t = " << shortest_decimal(g.t) << ";  % the certificate's t (feasp's; < 0)\n";
   o << "n = " << g.L1.rows() << ";  % channels\n";
   o << "L1 = " << m_matrix(g.L1) << ";  % 1/s, P1^-1 X\n";
