@@ -24,6 +24,7 @@
 #include "helisynth/solve.hpp"
 #include "helisynth/synthesise.hpp"
 #include "helisynth/verify.hpp"
+#include "support/reference_forms.hpp"
 
 namespace helisynth {
 namespace {
@@ -270,14 +271,8 @@ TEST(PolytopicLmi, AffineBuilderEqualsBlockAssemblyAtEveryVertex) {
   }
 }
 
-json reference_forms() {
-  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/tests/data/reference_forms.json");
-  return json::parse(in);
-}
-
-bool is_polytopic(const json& problem) {
-  return problem.at("lmi").value("rate_bound", std::string("norm")) == "polytopic";
-}
+using test_support::is_polytopic;
+using test_support::reference_forms;
 
 // DISABLED until the barrier solver converges on the 64 vertex blocks (issue 15): today the
 // first centring stops at Ipopt's iteration limit (inaccurate, t = 30.55 on polytopic-0.5.json),

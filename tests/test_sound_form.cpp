@@ -28,6 +28,7 @@
 #include "helisynth/solve.hpp"
 #include "helisynth/synthesise.hpp"
 #include "helisynth/verify.hpp"
+#include "support/reference_forms.hpp"
 
 namespace helisynth {
 namespace {
@@ -454,12 +455,8 @@ TEST(DecayRate, ReplayedObserverErrorDecaysAtTheCertifiedRate) {
 
 // tests/data/reference_forms.json: t* of the sound and paper forms (and decay rates) by CVXOPT,
 // with CSDP as a second route (scripts/reference_lmi.py forms), written from MODEL.md alone.
-json reference_forms() {
-  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/tests/data/reference_forms.json");
-  return json::parse(in);
-}
-
-bool polytopic(const json& problem) { return problem.at("lmi").value("rate_bound", std::string("norm")) == "polytopic"; }
+using test_support::is_polytopic;
+using test_support::reference_forms;
 
 TEST(SoundReference, TStarOfEveryCaseReducedAndFull) {
   SolverSettings full;
@@ -467,7 +464,7 @@ TEST(SoundReference, TStarOfEveryCaseReducedAndFull) {
   int checked = 0;
   const json forms = reference_forms();
   for (const json& c : forms.at("cases")) {
-    if (polytopic(c.at("problem"))) continue;  // issue 15
+    if (is_polytopic(c.at("problem"))) continue;  // issue 15
     const Problem problem = problem_from_json(c.at("problem"));
     const Lmi lmi = build_lmi(problem.lmi);
     const double expected = c.at("t_star").get<double>();
