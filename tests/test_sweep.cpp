@@ -941,8 +941,15 @@ TEST_F(SweepCli, CertificatesIntoAnUnwritableFolderAreRefusedBeforeAnySolve) {
   std::filesystem::permissions(dir_, std::filesystem::perms::all);  // stdout and stderr for nobody
   // root writes anywhere: then run as nobody, for whom the folder (root's, 0555) is read-only.
   const std::string as = ::geteuid() == 0 ? "setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
-  const std::string cmd = as + HELISYNTH_BINARY + " sweep " + kPaper + kGrid + " --certs " + certs + " >" +
-                          path("o") + " 2>" + path("e");
+  // nobody must reach the binary and the problem whatever the checkout's permissions (a clone
+  // in a mktemp -d folder is 0700): run copies from the test's own world-readable folder.
+  const std::string binary = path("helisynth"), problem = path("paper.json");
+  std::filesystem::copy_file(HELISYNTH_BINARY, binary);
+  std::filesystem::copy_file(kPaper, problem);
+  std::filesystem::permissions(binary, std::filesystem::perms::all);
+  std::filesystem::permissions(problem, std::filesystem::perms::all);
+  const std::string cmd = as + binary + " sweep " + problem + kGrid + " --certs " + certs + " >" + path("o") +
+                          " 2>" + path("e");
   const int status = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 2) << slurp(path("e"));
   EXPECT_NE(slurp(path("e")).find("--certs: cannot write in " + certs), std::string::npos) << slurp(path("e"));
