@@ -12,6 +12,13 @@ option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(HELISYNTH_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(HELISYNTH_WERROR "Treat compiler warnings as errors (CI)" OFF)
 
+# ccache, when installed, makes rebuilds (and builds in a second worktree) cheap; it never
+# changes what is compiled.
+find_program(HELISYNTH_CCACHE ccache)
+if(HELISYNTH_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HELISYNTH_CCACHE})
+endif()
+
 include(GNUInstallDirs)
 include(${PROJECT_SOURCE_DIR}/cmake/warnings.cmake)
 
@@ -55,12 +62,23 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/cmake/embed_schemas.cmake
   COMMENT "Embedding JSON schemas")
 
-file(GLOB HELISYNTH_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp
-     ${PROJECT_SOURCE_DIR}/src/loop/*.cpp)
+# The folders of src/ are the layers (docs/ARCHITECTURE.md): one glob per folder, and the
+# Newton engine under the barrier method is a folder of its own, chosen here (as SCS chooses
+# its linear-system backend). Private headers are included by their path below src/.
+set(HELISYNTH_NEWTON_ENGINE "ipopt" CACHE STRING "Newton engine of the barrier method (a folder in src/solver/)")
+set_property(CACHE HELISYNTH_NEWTON_ENGINE PROPERTY STRINGS ipopt)
+if(NOT IS_DIRECTORY ${PROJECT_SOURCE_DIR}/src/solver/${HELISYNTH_NEWTON_ENGINE})
+  message(FATAL_ERROR "HELISYNTH_NEWTON_ENGINE=${HELISYNTH_NEWTON_ENGINE}: no folder src/solver/${HELISYNTH_NEWTON_ENGINE} (available: ipopt)")
+endif()
+set(HELISYNTH_CORE_SOURCES)
+foreach(layer formats solver solver/${HELISYNTH_NEWTON_ENGINE} proof loop studies)
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${layer}/*.cpp)
+  list(APPEND HELISYNTH_CORE_SOURCES ${layer_sources})
+endforeach()
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
 target_include_directories(helisynth_core
   PUBLIC ${PROJECT_SOURCE_DIR}/include
-  PRIVATE ${PROJECT_BINARY_DIR}/generated)
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(helisynth_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Boost::headers
@@ -73,6 +91,7 @@ add_library(helisynth::core ALIAS helisynth_core)
 file(GLOB HELISYNTH_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(helisynth ${HELISYNTH_CLI_SOURCES})
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
+target_include_directories(helisynth PRIVATE ${PROJECT_SOURCE_DIR}/src)
 helisynth_warnings(helisynth)
 
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -13,7 +13,7 @@
 
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
-#include "barrier.hpp"
+#include "solver/barrier.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 
 #include <Eigen/Dense>
 
-#include "barrier.hpp"
+#include "solver/barrier.hpp"
 #include "helisynth/lmi.hpp"
 
 namespace helisynth {

@@ -19,7 +19,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 
 #include <Eigen/Dense>
 
-#include "dense_linear_solver.hpp"
+#include "solver/ipopt/dense_linear_solver.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 

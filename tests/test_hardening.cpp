@@ -30,7 +30,7 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "hostile_inputs.hpp"
-#include "temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth {
 namespace {

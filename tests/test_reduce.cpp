@@ -19,7 +19,7 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
-#include "reduce.hpp"
+#include "solver/reduce.hpp"
 
 namespace helisynth {
 namespace {

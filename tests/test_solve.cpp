@@ -11,8 +11,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "barrier.hpp"
-#include "reduce.hpp"
+#include "solver/barrier.hpp"
+#include "solver/reduce.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
 

@@ -31,7 +31,7 @@
 #include "helisynth/sweep.hpp"
 #include "helisynth/synthesise.hpp"
 #include "helisynth/worker_pool.hpp"
-#include "json_schema.hpp"
+#include "formats/json_schema.hpp"
 
 namespace helisynth {
 namespace {

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "../temp_file_guard.hpp"
-#include "commands.hpp"
+#include "formats/temp_file_guard.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/envelope.hpp"
 #include "helisynth/error.hpp"

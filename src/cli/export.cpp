@@ -4,14 +4,14 @@
 #include <memory>
 #include <string>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/export.hpp"
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sha256.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/frontier.hpp"
 #include "helisynth/problem.hpp"

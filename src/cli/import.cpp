@@ -4,8 +4,8 @@
 #include <memory>
 #include <string>
 
-#include "../temp_file_guard.hpp"
-#include "commands.hpp"
+#include "formats/temp_file_guard.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/export.hpp"

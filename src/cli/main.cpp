@@ -4,7 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/error.hpp"
 
 int main(int argc, char** argv) {

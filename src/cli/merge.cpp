@@ -2,11 +2,11 @@
 #include <iostream>
 #include <memory>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/sweep.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

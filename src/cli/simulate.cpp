@@ -15,14 +15,14 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

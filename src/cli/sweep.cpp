@@ -16,13 +16,13 @@
 #include <sstream>
 #include <thread>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/sweep.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

@@ -8,7 +8,7 @@
 #include <optional>
 #include <sstream>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/envelope.hpp"
@@ -17,7 +17,7 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/synthesise.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

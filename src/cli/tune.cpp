@@ -8,12 +8,12 @@
 #include <string>
 #include <vector>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/tune.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

@@ -16,13 +16,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "cli/commands.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/verify.hpp"
-#include "../temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 namespace helisynth::cli {
 namespace {

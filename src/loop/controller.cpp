@@ -1,6 +1,6 @@
 // Observer (6) and the output-feedback backstepping controller (12), (20) in the [decision]
 // form of MODEL.md section 5; the exact derivatives of alpha by hand and by AutoDiff.
-#include "controller.hpp"
+#include "loop/controller.hpp"
 
 #include <unsupported/Eigen/AutoDiff>
 

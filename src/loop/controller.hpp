@@ -2,7 +2,7 @@
 // Internal: observer (6) and the output-feedback controller (12), (20) of MODEL.md sections 3
 // and 5, as one 16-state ODE right-hand side (plant x, x1hat, x2hat).
 #include "helisynth/closed_loop.hpp"
-#include "plant.hpp"
+#include "loop/plant.hpp"
 
 namespace helisynth::loop {
 

@@ -3,7 +3,7 @@
 // estimate. Constraint and domain checks run on every accepted step and on every sample of the
 // dense output; a failure is located on the dense output by bisection, so the reported time
 // does not depend on where the steps or samples fell.
-#include "integrator.hpp"
+#include "loop/integrator.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include <boost/numeric/odeint.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
-#include "../format.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth::loop {
 namespace {

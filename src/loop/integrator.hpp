@@ -4,7 +4,7 @@
 // summary.integration. A new integrator is one function here.
 #include <functional>
 
-#include "monitor.hpp"
+#include "loop/monitor.hpp"
 
 namespace helisynth::loop {
 

@@ -1,11 +1,11 @@
 // Per-point checks of a closed-loop run and the summary's maxima.
-#include "monitor.hpp"
+#include "loop/monitor.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "../format.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth::loop {
 namespace {

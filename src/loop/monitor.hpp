@@ -4,7 +4,7 @@
 // of section 4a, and keeps the summary's maxima.
 #include <optional>
 
-#include "controller.hpp"
+#include "loop/controller.hpp"
 
 namespace helisynth::loop {
 

@@ -1,5 +1,5 @@
 // Plant (1) of MODEL.md section 1.
-#include "plant.hpp"
+#include "loop/plant.hpp"
 
 #include "helisynth/closed_loop.hpp"
 

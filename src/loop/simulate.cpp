@@ -2,10 +2,10 @@
 #include <cmath>
 #include <string>
 
-#include "../format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
-#include "integrator.hpp"
+#include "loop/integrator.hpp"
 
 namespace helisynth {
 namespace {

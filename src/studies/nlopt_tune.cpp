@@ -8,7 +8,7 @@
 
 #include <nlopt.hpp>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"

@@ -1,7 +1,7 @@
 // LMI (31) in affine form, and the direct block assembly used as a second route.
 #include "helisynth/lmi.hpp"
 
-#include "directed_rounding.hpp"
+#include "proof/directed_rounding.hpp"
 
 #include <algorithm>
 #include <cmath>

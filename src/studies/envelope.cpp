@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"

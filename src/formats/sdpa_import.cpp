@@ -21,7 +21,7 @@
 #include "helisynth/error.hpp"
 #include "helisynth/export.hpp"
 #include "helisynth/solve.hpp"
-#include "format.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth {
 namespace {

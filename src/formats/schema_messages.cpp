@@ -1,5 +1,5 @@
 // The schema check of problem files with readable messages (schema_messages.hpp).
-#include "schema_messages.hpp"
+#include "formats/schema_messages.hpp"
 
 #include <algorithm>
 #include <string>
@@ -9,8 +9,8 @@
 
 #include "helisynth/json_io.hpp"
 #include "helisynth/schemas_embedded.hpp"
-#include "json_schema.hpp"
-#include "json_text.hpp"
+#include "formats/json_schema.hpp"
+#include "formats/json_text.hpp"
 
 namespace helisynth::detail {
 namespace {

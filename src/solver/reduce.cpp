@@ -1,5 +1,5 @@
 // The n = 1 reduction of LMI (31) and the lift of primal and dual points (reduce.hpp).
-#include "reduce.hpp"
+#include "solver/reduce.hpp"
 
 namespace helisynth::detail {
 namespace {

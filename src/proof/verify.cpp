@@ -26,8 +26,8 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/synthesise.hpp"
-#include "directed_rounding.hpp"
-#include "format.hpp"
+#include "proof/directed_rounding.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth {
 namespace {

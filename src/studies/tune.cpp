@@ -4,7 +4,7 @@
 #include <limits>
 #include <string>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"

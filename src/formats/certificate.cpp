@@ -11,7 +11,7 @@
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/schemas_embedded.hpp"
-#include "json_schema.hpp"
+#include "formats/json_schema.hpp"
 
 namespace helisynth {
 namespace {

@@ -1,4 +1,4 @@
-#include "json_schema.hpp"
+#include "formats/json_schema.hpp"
 
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/sweep.hpp"
 #include "helisynth/worker_pool.hpp"
 

@@ -13,8 +13,8 @@
 
 #include "helisynth/lmi.hpp"
 #include "helisynth/verify.hpp"
-#include "directed_rounding.hpp"
-#include "format.hpp"
+#include "proof/directed_rounding.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth {
 namespace {

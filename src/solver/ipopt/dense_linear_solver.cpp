@@ -1,5 +1,5 @@
 // Dense LDL^T / Cholesky under the MA27 calling convention (see dense_linear_solver.hpp).
-#include "dense_linear_solver.hpp"
+#include "solver/ipopt/dense_linear_solver.hpp"
 
 #include <HSLLoader.h>
 

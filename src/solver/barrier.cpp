@@ -1,6 +1,6 @@
 // The log-det barrier centring objective: value, gradient tr(S^-1 F_i) and Hessian
 // tr(S^-1 F_i S^-1 F_j) from the sparse coefficient matrices.
-#include "barrier.hpp"
+#include "solver/barrier.hpp"
 
 #include <algorithm>
 #include <cmath>

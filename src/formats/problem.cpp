@@ -22,12 +22,12 @@
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/lipschitz.hpp"
-#include "json_text.hpp"
-#include "schema_messages.hpp"
+#include "formats/json_text.hpp"
+#include "formats/schema_messages.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/sha256.hpp"
-#include "format.hpp"
-#include "directed_rounding.hpp"
+#include "formats/format.hpp"
+#include "proof/directed_rounding.hpp"
 
 namespace helisynth {
 namespace {

@@ -13,8 +13,8 @@
 #include <ctime>
 #include <string>
 
-#include "barrier.hpp"
-#include "dense_linear_solver.hpp"
+#include "solver/barrier.hpp"
+#include "solver/ipopt/dense_linear_solver.hpp"
 
 namespace helisynth::detail {
 namespace {

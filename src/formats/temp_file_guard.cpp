@@ -1,4 +1,4 @@
-#include "temp_file_guard.hpp"
+#include "formats/temp_file_guard.hpp"
 
 #include <cerrno>
 #include <climits>

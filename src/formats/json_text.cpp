@@ -1,10 +1,10 @@
 // JSON pointers and one-line descriptions of values (json_text.hpp).
-#include "json_text.hpp"
+#include "formats/json_text.hpp"
 
 #include <cmath>
 #include <string>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 
 namespace helisynth::detail {
 

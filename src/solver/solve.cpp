@@ -15,11 +15,11 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "barrier.hpp"
-#include "dense_linear_solver.hpp"
+#include "solver/barrier.hpp"
+#include "solver/ipopt/dense_linear_solver.hpp"
 #include "helisynth/json.hpp"
-#include "format.hpp"
-#include "reduce.hpp"
+#include "formats/format.hpp"
+#include "solver/reduce.hpp"
 
 namespace helisynth {
 

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "format.hpp"
+#include "formats/format.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/verify.hpp"
 
