@@ -6,5 +6,5 @@ foreach(src ${HELISYNTH_BENCH_SOURCES})
   helisynth_warnings(${name})
   target_compile_definitions(${name} PRIVATE HELISYNTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The barrier's derivatives are benchmarked on their own (internal header in src/).
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
 endforeach()

@@ -10,6 +10,7 @@
 
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
+#include "support/lmi_fixtures.hpp"
 
 namespace {
 
@@ -23,31 +24,21 @@ LmiParams printed_params(int n) {
   return p;
 }
 
-LmiParams feasible_params(int n) {
-  LmiParams p;
-  p.M1 = p.M2 = 0.01;
-  p.channels = n;
-  for (auto& e : p.epsilon) {
-    e.free = true;
-    e.min = 0.01;
-    e.max = 1000.0;
-  }
-  return p;
-}
+using helisynth::test::feasible_params;
 
 // range(0): 0 dense, 1 MUMPS; range(1): channels; range(2): 1 reduced, 0 full.
 template <LmiParams (*Make)(int)>
 void BM_Newton(benchmark::State& state) {
   const Lmi lmi = build_lmi(Make(static_cast<int>(state.range(1))));
   SolverSettings s;
-  s.linear_solver = state.range(0) == 0 ? LinearSolver::Dense : LinearSolver::Mumps;
+  s.newton.linear_solver = state.range(0) == 0 ? LinearSolver::Dense : LinearSolver::Mumps;
   s.reduce = state.range(2) == 1;
   SolveResult r;
   for (auto _ : state) {
     r = solve_lmi(lmi, Objective::Feasibility, s);
     benchmark::DoNotOptimize(r.t);
   }
-  state.SetLabel(to_string(s.linear_solver));
+  state.SetLabel(to_string(s.newton.linear_solver));
   state.counters["variables"] = s.reduce ? 9 : lmi.variables.count;
   state.counters["newton"] = r.info.newton_iterations;
   state.counters["us_per_newton"] = benchmark::Counter(
@@ -68,13 +59,13 @@ BENCHMARK_TEMPLATE(BM_Newton, feasible_params)
 void BM_PaperFile(benchmark::State& state) {
   const Problem p = load_problem_file(std::string(HELISYNTH_SOURCE_DIR) + "/problems/aerospace2023.json");
   SolverSettings s;
-  s.linear_solver = state.range(0) == 0 ? LinearSolver::Dense : LinearSolver::Mumps;
+  s.newton.linear_solver = state.range(0) == 0 ? LinearSolver::Dense : LinearSolver::Mumps;
   for (auto _ : state) {
     const Lmi lmi = build_lmi(p.lmi);
     SolveResult r = solve_lmi(lmi, Objective::Feasibility, s);
     benchmark::DoNotOptimize(r.t);
   }
-  state.SetLabel(to_string(s.linear_solver));
+  state.SetLabel(to_string(s.newton.linear_solver));
 }
 BENCHMARK(BM_PaperFile)->ArgName("mumps")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

@@ -14,6 +14,7 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 #include "solver/barrier.hpp"
+#include "support/lmi_fixtures.hpp"
 
 namespace {
 
@@ -50,17 +51,7 @@ void BM_PolytopicBenchmark(benchmark::State& state) {
 }
 BENCHMARK(BM_PolytopicBenchmark)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-LmiParams feasible_params(int n) {
-  LmiParams p;
-  p.M1 = p.M2 = 0.01;
-  p.channels = n;
-  for (auto& e : p.epsilon) {
-    e.free = true;
-    e.min = 0.01;
-    e.max = 1000.0;
-  }
-  return p;
-}
+using helisynth::test::feasible_params;
 
 LmiParams printed_params(int n) {
   LmiParams p;

@@ -42,3 +42,7 @@ set_tests_properties(plots PROPERTIES TIMEOUT 600)
 add_test(NAME docs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:helisynth>)
 set_tests_properties(docs PROPERTIES TIMEOUT 600)
+
+# The layers of src/ as docs/ARCHITECTURE.md names them, and the Newton-engine option (issue 20).
+add_test(NAME layout COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.py)
+set_tests_properties(layout PROPERTIES TIMEOUT 600)

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "solver/dense_solve.hpp"
 #include "solver/ipopt/dense_linear_solver.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
@@ -230,7 +231,7 @@ TEST(DenseLinearSolver, AgreesWithMumpsOnTheBundledProblems) {
     for (bool reduce : {true, false}) {
       helisynth::SolverSettings dense, mumps;
       dense.reduce = mumps.reduce = reduce;
-      mumps.linear_solver = helisynth::LinearSolver::Mumps;
+      mumps.newton.linear_solver = helisynth::LinearSolver::Mumps;
       const auto a = helisynth::solve_lmi(lmi, helisynth::Objective::Feasibility, dense);
       const auto b = helisynth::solve_lmi(lmi, helisynth::Objective::Feasibility, mumps);
       EXPECT_EQ(a.status, b.status) << name;

@@ -12,9 +12,12 @@
 #include <Eigen/Eigenvalues>
 
 #include "solver/barrier.hpp"
+#include "solver/ipopt/ipopt_clock.hpp"
+#include "solver/newton_engine.hpp"
 #include "solver/reduce.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
+#include "support/lmi_fixtures.hpp"
 
 using namespace helisynth;
 
@@ -204,6 +207,30 @@ TEST(SolveHelicopter, FeasibleVariantIsCertifiedForEveryObjective) {
   EXPECT_LE(lambda_max(assemble_M(unpack(lmi, centre.x), p)), -p.margin);
 }
 
+// The gradient and Hessian of `f` at z (evaluated there) against central differences of its
+// value and gradient (step 1e-6).
+void expect_derivatives_match_differences(detail::BarrierFunction& f, const Eigen::VectorXd& z) {
+  ASSERT_TRUE(f.evaluate(z.data()));
+  const Eigen::VectorXd g = f.gradient();
+  const Eigen::MatrixXd H = f.hessian();
+  const double h = 1e-6;
+  for (int i = 0; i < z.size(); ++i) {
+    Eigen::VectorXd zp = z, zm = z;
+    zp[i] += h;
+    zm[i] -= h;
+    ASSERT_TRUE(f.evaluate(zp.data()));
+    const double fp = f.value();
+    const Eigen::VectorXd gp = f.gradient();
+    ASSERT_TRUE(f.evaluate(zm.data()));
+    const double fm = f.value();
+    const Eigen::VectorXd gm = f.gradient();
+    EXPECT_NEAR(g[i], (fp - fm) / (2 * h), 1e-6 * std::max(1.0, std::abs(g[i]))) << "gradient " << i;
+    const Eigen::VectorXd col = (gp - gm) / (2 * h);
+    for (int j = 0; j < z.size(); ++j)
+      EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
+  }
+}
+
 // Gradient and Hessian of the centring objective against central differences.
 TEST(Barrier, DerivativesMatchFiniteDifferences) {
   LmiParams p = helicopter(0.2, 0.3, true);
@@ -233,24 +260,7 @@ TEST(Barrier, DerivativesMatchFiniteDifferences) {
     }
     detail::BarrierFunction f(lmi, mode, 0.3, margin, 100.0);
     ASSERT_TRUE(f.evaluate(z.data()));
-    const Eigen::VectorXd g = f.gradient();
-    const Eigen::MatrixXd H = f.hessian();
-    const double h = 1e-6;
-    for (int i = 0; i < z.size(); ++i) {
-      Eigen::VectorXd zp = z, zm = z;
-      zp[i] += h;
-      zm[i] -= h;
-      ASSERT_TRUE(f.evaluate(zp.data()));
-      const double fp = f.value();
-      const Eigen::VectorXd gp = f.gradient();
-      ASSERT_TRUE(f.evaluate(zm.data()));
-      const double fm = f.value();
-      const Eigen::VectorXd gm = f.gradient();
-      EXPECT_NEAR(g[i], (fp - fm) / (2 * h), 1e-6 * std::max(1.0, std::abs(g[i]))) << "gradient " << i;
-      const Eigen::VectorXd col = (gp - gm) / (2 * h);
-      for (int j = 0; j < z.size(); ++j)
-        EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
-    }
+    expect_derivatives_match_differences(f, z);
   }
 }
 
@@ -281,24 +291,8 @@ TEST(Barrier, WeightedReductionDerivativesMatchFiniteDifferences) {
   detail::BarrierFunction f(red, detail::BarrierMode::Feasibility, 0.3, 0.0, p.radius);
   ASSERT_TRUE(f.evaluate(z.data()));
   const Eigen::VectorXd g = f.gradient();
-  const Eigen::MatrixXd H = f.hessian();
   const double f0 = f.value();
-  const double h = 1e-6;
-  for (int i = 0; i < z.size(); ++i) {
-    Eigen::VectorXd zp = z, zm = z;
-    zp[i] += h;
-    zm[i] -= h;
-    ASSERT_TRUE(f.evaluate(zp.data()));
-    const double fp = f.value();
-    const Eigen::VectorXd gp = f.gradient();
-    ASSERT_TRUE(f.evaluate(zm.data()));
-    const double fm = f.value();
-    const Eigen::VectorXd gm = f.gradient();
-    EXPECT_NEAR(g[i], (fp - fm) / (2 * h), 1e-6 * std::max(1.0, std::abs(g[i]))) << "gradient " << i;
-    const Eigen::VectorXd col = (gp - gm) / (2 * h);
-    for (int j = 0; j < z.size(); ++j)
-      EXPECT_NEAR(H(j, i), col[j], 1e-5 * std::max(1.0, std::abs(H(j, i)))) << "hessian " << j << "," << i;
-  }
+  expect_derivatives_match_differences(f, z);
   // The full barrier at the lifted point: phi_full = phi_reduced (the constant 2 log R is
   // dropped in both), and d phi_full / d V[a,a] = d phi_reduced / d v / n.
   Eigen::VectorXd zf(full.variables.count + 1);
@@ -330,19 +324,19 @@ TEST(NewtonEngine, CentredStartReturnsWithoutCallingIpopt) {
   Eigen::VectorXd z = Eigen::VectorXd::Zero(lmi.variables.count + 1);
   z[z.size() - 1] = 100.0;
   ASSERT_TRUE(f.evaluate(z.data()));
-  detail::NewtonEngine engine(false, LinearSolver::Dense);
-  detail::NewtonSettings tight;
+  detail::NewtonEngine engine(NewtonEngineSettings{});
+  detail::NewtonLimits tight;
   tight.tol = 1e-9;
   const long long before = detail::ipopt_clock_reads();
   const detail::NewtonOutcome first = engine.minimise(f, z, tight);
-  ASSERT_TRUE(first.converged) << first.message;
+  ASSERT_TRUE(first.converged()) << first.message;
   EXPECT_GT(first.iterations, 0);
   const long long after_first = detail::ipopt_clock_reads();
   EXPECT_GT(after_first, before);
   ASSERT_TRUE(f.evaluate(first.z.data()));
   ASSERT_LE(f.gradient().lpNorm<Eigen::Infinity>(), tight.tol);
   const detail::NewtonOutcome again = engine.minimise(f, first.z, tight);
-  EXPECT_TRUE(again.converged);
+  EXPECT_TRUE(again.converged());
   EXPECT_EQ(again.iterations, 0);
   EXPECT_EQ(again.z, first.z);
   EXPECT_EQ(detail::ipopt_clock_reads(), after_first);  // Ipopt was not called
@@ -492,7 +486,7 @@ TEST(SolveBounds, OffCentreStopReportsNoDualBound) {
   for (int max_newton : {5, 8})
     for (double factor : {0.1, 0.02, 0.005}) {
       SolverSettings s;
-      s.max_newton = max_newton;
+      s.newton.max_iterations = max_newton;
       s.mu_factor = factor;
       const SolveResult r = solve_lmi(lmi, Objective::Feasibility, s);
       if (r.status == SolveStatus::Inaccurate) continue;
@@ -533,11 +527,7 @@ TEST(SolveReasonNames, UndecidedSolvesSayWhy) {
 // proves infeasibility, and an unusable start is rejected rather than trusted.
 TEST(SolveWarmStart, SameAnswerAsTheColdStart) {
   LmiParams p = helicopter(0.01, 0.01, false);
-  for (std::size_t i = 2; i < 6; ++i) {
-    p.epsilon[i].free = true;
-    p.epsilon[i].min = 0.01;
-    p.epsilon[i].max = 1000.0;
-  }
+  test::free_epsilons(p, 0.01, 1000.0, 2, 6);
   const SolveResult neighbour = solve_lmi(build_lmi(p), Objective::Feasibility);
   ASSERT_EQ(neighbour.status, SolveStatus::Feasible);
   for (double M2 : {0.011, 0.05, 0.3}) {  // 0.3 >= 1/4: infeasible for every eps
@@ -592,11 +582,7 @@ TEST(SolveWarmStart, StalledWarmPathFallsBackToColdAtOnce) {
 // instead and decides; the dual point proves infeasibility within R (rigorous check).
 TEST(SolveRadius, SmallRadiusWithFreeEpsIsDecided) {
   LmiParams p = helicopter(0.01, 0.01, false);
-  for (std::size_t i = 2; i < 6; ++i) {
-    p.epsilon[i].free = true;
-    p.epsilon[i].min = 0.01;
-    p.epsilon[i].max = 1000.0;
-  }
+  test::free_epsilons(p, 0.01, 1000.0, 2, 6);
   for (double R : {0.03, 0.025}) {
     p.radius = R;
     const Lmi lmi = build_lmi(p);

@@ -1,5 +1,6 @@
 #pragma once
-// Log-det barrier path-following for the LMI system of lmi.hpp, Ipopt as the Newton engine.
+// Log-det barrier path-following for the LMI system of lmi.hpp. Each centring step is
+// minimised by a Newton engine chosen at build time (HELISYNTH_NEWTON_ENGINE; Ipopt today).
 //
 // Feasibility (feasp): minimise t  s.t.  F_k(x) <= t I (relaxed blocks), F_j(x) <= 0 (hard
 // eps bounds), |x|_2 <= R. Centring step for barrier weight mu minimises
@@ -26,36 +27,46 @@ const char* to_string(SolveStatus);
 /// Why a solve ended as it did; for Inaccurate, which of the three ways it stayed undecided.
 enum class SolveReason {
   Decided,           // Feasible or Infeasible, with the objective solved when one was asked
-  IterationLimit,    // the centring-step limit or Ipopt's iteration limit was reached
+  IterationLimit,    // the centring-step limit or the Newton engine's iteration limit was reached
   GapTooWide,        // the path converged but |t*| is within the duality gap of 0
-  NumericalFailure,  // a centring step left the domain, stalled, or Ipopt failed
+  NumericalFailure,  // a centring step left the domain, stalled, or the Newton engine failed
 };
 /// "decided", "iteration-limit", "gap-too-wide", "numerical-failure".
 const char* to_string(SolveReason);
 
-/// The linear solver of Ipopt's Newton steps. The centring Hessian is dense: Dense factors it
-/// with LAPACK (Cholesky, Bunch-Kaufman LDL^T for the inertia when that fails) through
-/// Ipopt's MA27 interface; Mumps is Ipopt's default sparse solver, kept as a second opinion.
-/// Results agree within the duality gap, the verdict does not depend on the choice.
+/// The linear solver of the Newton engine's steps. The centring Hessian is dense: Dense factors
+/// it with LAPACK (Cholesky, Bunch-Kaufman LDL^T for the inertia when that fails); Mumps is the
+/// engine's sparse solver, kept as a second opinion. Results agree within the duality gap, the
+/// verdict does not depend on the choice.
 enum class LinearSolver { Dense, Mumps };
 /// "dense", "mumps".
 const char* to_string(LinearSolver);
 
-/// Every setting with its default, in one place.
+/// The Newton engine's settings (the engine minimises each centring objective).
+struct NewtonEngineSettings {
+  int max_iterations = 200;     // Newton iterations per centring step
+  double tol = 1e-10;           // gradient norm of the centring objective that ends the last centring
+  bool verbose = false;         // the engine's own log on stderr
+  LinearSolver linear_solver = LinearSolver::Dense;
+};
+
+/// Every setting with its default, in one place; validate() states the ranges.
 struct SolverSettings {
   double gap_tol = 1e-8;        // stop when m*mu <= gap_tol * max(1, |objective|)
   double mu_init = 1.0;         // first barrier weight
   double mu_factor = 0.1;       // mu <- mu_factor * mu after each centring step (docs/PERFORMANCE.md)
   int max_outer = 80;           // centring steps
-  int max_newton = 200;         // Ipopt iterations per centring step
-  double newton_tol = 1e-10;    // Ipopt 'tol' (gradient norm of the centring objective)
-  bool verbose = false;         // Ipopt's own log on stderr
   // Solve LMI (31) for n channels through its n = 1 reduction (the LMI is invariant under
   // V -> Q^T V Q, see reduce.hpp) and lift primal and dual to n; only applies to an Lmi that
   // is exactly build_lmi(lmi.params) with n >= 2. false: solve the full system.
   bool reduce = true;
-  LinearSolver linear_solver = LinearSolver::Dense;
+  NewtonEngineSettings newton;
 };
+
+/// Throws InputError naming the field (e.g. "mu_factor") when a setting is outside its range:
+/// gap_tol, mu_init, newton.tol finite and > 0; mu_factor in (0, 1) (0 never moves along the
+/// path, 1 never shortens mu); max_outer, newton.max_iterations >= 1. solve_lmi calls it first.
+void validate(const SolverSettings& settings);
 
 struct DualBlock {
   std::string name;
@@ -69,7 +80,7 @@ struct SolveInfo {
   double gap = 0.0;               // m * mu at the last centring step
   double newton_decrement = 0.0;  // at the returned point
   double seconds = 0.0;
-  std::string engine;             // "Ipopt 3.x.y"
+  std::string engine;             // the Newton engine, e.g. "Ipopt 3.x.y, dense LDL^T"
   std::string message;            // why it stopped
   SolveReason reason = SolveReason::NumericalFailure;
   bool reduced = false;           // solved as the n = 1 reduction and lifted

@@ -13,6 +13,7 @@
 
 #include "formats/temp_file_guard.hpp"
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/envelope.hpp"
 #include "helisynth/error.hpp"
@@ -27,6 +28,7 @@ struct EnvelopeOptions {
   double attitude_lo = 1e-3;
   std::string output;
   bool quiet = false;
+  double max_input_mb = default_max_input_mb();
   ScaleSearchSettings settings;
 };
 
@@ -61,7 +63,7 @@ std::vector<double> rate_grid(const std::string& text) {
 
 int run_envelope(const EnvelopeOptions& o) {
   detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
-  const nlohmann::json doc = load_problem_file(o.problem).document;
+  const nlohmann::json doc = load_problem_file(o.problem, input_limits(o.max_input_mb)).document;
   const std::vector<double> grid = rate_grid(o.rates);
   const bool progress = !o.quiet && isatty(STDERR_FILENO);
   std::string lines;
@@ -111,6 +113,8 @@ void setup_envelope(CLI::App& app, Runner& run) {
       ->capture_default_str()
       ->check(CLI::Range(1e-12, 0.5));
   sub->add_option("-o,--output", o->output, "Write the JSON lines here (atomically) instead of stdout");
+  add_solver_options(sub, o->settings.solver);
+  add_input_limit_option(sub, o->max_input_mb, "a problem file");
   sub->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   sub->callback([o, &run]() { run = [o]() { return run_envelope(*o); }; });
 }

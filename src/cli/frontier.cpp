@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/frontier.hpp"
 #include "helisynth/problem.hpp"
@@ -26,6 +27,7 @@ struct FrontierOptions {
   FrontierSettings settings;
   std::size_t max_points = kDefaultMaxPoints;
   bool json = false;
+  double max_input_mb = default_max_input_mb();
   bool quiet = false;  // accepted like every subcommand's: the report is on stdout, warnings always print
 };
 
@@ -67,7 +69,7 @@ int run_frontier(const FrontierOptions& o) {
   if (o.settings.grid > 0 && static_cast<std::size_t>(o.settings.grid) > o.max_points) {
     throw InputError("", "--grid: " + over_max_points("a coarse grid", static_cast<std::size_t>(o.settings.grid), o.max_points));
   }
-  nlohmann::json doc = load_problem_file(o.problem).document;
+  nlohmann::json doc = load_problem_file(o.problem, input_limits(o.max_input_mb)).document;
   for (const std::string& assignment : o.set) apply_set(doc, assignment);
   const auto start = std::chrono::steady_clock::now();
   const FrontierResult r = find_frontier(doc, o.keys, o.settings);
@@ -148,6 +150,8 @@ void setup_frontier(CLI::App& app, Runner& run) {
                   "Refuse a --grid of more points than this (one solve each); raise it explicitly")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  add_solver_options(sub, o->settings.solver);
+  add_input_limit_option(sub, o->max_input_mb, "a problem file");
   sub->add_flag("-q,--quiet", o->quiet,
                 "Accepted for uniformity: frontier writes no log on stderr (its report is on stdout; warnings and\n"
                 "errors always print)");

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
@@ -42,7 +43,7 @@ struct SimulateOptions {
   double step = 0.0;
   long max_steps = SimulationSettings{}.max_steps;
   double max_csv_mb = 2048;
-  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
+  double max_input_mb = default_max_input_mb();
   std::string csv;
   bool json = false;
   bool quiet = false;
@@ -190,8 +191,7 @@ void print_human(std::ostream& os, const SimulationSummary& s, const SimulationS
 }
 
 int run_simulate(const SimulateOptions& opt) {
-  ReadLimits limits;
-  limits.max_bytes = static_cast<std::uintmax_t>(opt.max_input_mb * 1048576.0);
+  const ReadLimits limits = input_limits(opt.max_input_mb);
   detail::check_outputs({{"--csv", opt.csv}}, {{"problem", opt.problem}, {"--cert", opt.cert}});
   const Problem problem = load_problem_file(opt.problem, limits);
   const ResolvedGains g = opt.cert.empty() ? gains_from_problem(problem)
@@ -262,23 +262,17 @@ void setup_simulate(CLI::App& app, Runner& run) {
       "dopri5: adaptive, error-controlled (default); rk4: fixed step (scenario.step or\n"
       "--step), refused (exit 3) where its step-doubling error estimate exceeds the tolerance"))
       ->default_str(enum_name(opt->integrator));
-  sub->add_option("--rtol", opt->rtol, "relative tolerance of dopri5's step control (rk4's step check: 1e-6)")
-      ->check(CLI::Range(1e-15, 0.1))
-      ->capture_default_str()
-      ->each([opt](const std::string&) { opt->rtol_given = true; });
-  sub->add_option("--atol", opt->atol, "absolute tolerance of dopri5's step control (rk4's step check: 1e-8)")
-      ->check(CLI::Range(1e-300, 0.1))
-      ->capture_default_str()
-      ->each([opt](const std::string&) { opt->atol_given = true; });
+  add_replay_tolerance_options(sub, opt->rtol, opt->atol,
+                               "relative tolerance of dopri5's step control (rk4's step check: 1e-6)",
+                               "absolute tolerance of dopri5's step control (rk4's step check: 1e-8)",
+                               [opt](const std::string& which) { (which == "rtol" ? opt->rtol_given : opt->atol_given) = true; });
   sub->add_option("--step", opt->step, "rk4's fixed step in s (default: scenario.step)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--max-steps", opt->max_steps,
                   "accepted steps after which the run stops without a verdict (exit 3)")
       ->check(CLI::Range(1L, 1000000000L))
       ->capture_default_str();
-  sub->add_option("--max-input-mb", opt->max_input_mb, "Refuse a problem or certificate file larger than this many MiB")
-      ->capture_default_str()
-      ->check(CLI::Range(1e-6, 1e6));
+  add_input_limit_option(sub, opt->max_input_mb, "a problem or certificate file");
   sub->add_option("--max-csv-mb", opt->max_csv_mb, "refuse a --csv larger than this estimate")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/json_io.hpp"
@@ -45,6 +46,7 @@ struct SweepCliOptions {
   std::size_t max_points = kDefaultMaxPoints;
   std::optional<Objective> objective;
   SolverSettings solver;
+  double max_input_mb = default_max_input_mb();
   bool quiet = false;
 };
 
@@ -207,7 +209,7 @@ class Progress {
 
 int run_sweep_command(const SweepCliOptions& o) {
   detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
-  const json base = read_json_file(o.problem);
+  const json base = read_json_file(o.problem, input_limits(o.max_input_mb));
   const Problem problem = problem_from_json(base);
   if (o.replay && !(problem.controller && problem.scenario)) {
     throw InputError("", "--replay: " + o.problem + " has no controller and scenario to replay");
@@ -332,9 +334,8 @@ void setup_sweep(CLI::App& app, Runner& run) {
   enum_option<Objective>(sub->add_option_function<Objective>(
       "--objective", [o](const Objective& objective) { o->objective = objective; },
       "feasibility, max-decay or analytic-center; default: the problem's lmi.objective"));
-  sub->add_option("--gap-tol", o->solver.gap_tol, "Stop when the duality gap m*mu <= gap-tol * max(1,|t|)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  add_solver_options(sub, o->solver);
+  add_input_limit_option(sub, o->max_input_mb, "a problem file");
   sub->add_flag("-q,--quiet", o->quiet,
                 "No log on stderr: no progress line, no count of invalid points (their records carry the error);\n"
                 "errors always print");

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/envelope.hpp"
@@ -29,7 +30,7 @@ struct SynthOptions {
   bool json = false;
   bool quiet = false;
   bool no_replay = false;
-  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
+  double max_input_mb = default_max_input_mb();
   SolverSettings solver;
 };
 
@@ -154,8 +155,7 @@ std::string replay_line(const Problem& problem, const SimulationSummary& r) {
 }
 
 int run_synth(const SynthOptions& o) {
-  ReadLimits limits;
-  limits.max_bytes = static_cast<std::uintmax_t>(o.max_input_mb * 1048576.0);
+  const ReadLimits limits = input_limits(o.max_input_mb);
   const std::string out = o.output.empty() ? default_output(o.problem) : o.output;
   detail::check_outputs({{"-o", out}}, {{"problem", o.problem}});
   const Problem problem = load_problem_file(o.problem, limits);
@@ -256,19 +256,8 @@ void setup_synth(CLI::App& app, Runner& run) {
   sub->add_flag("--json", o->json, "Print a JSON summary on stdout");
   sub->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   sub->add_flag("--no-replay", o->no_replay, "Do not replay the closed loop");
-  sub->add_option("--gap-tol", o->solver.gap_tol, "Stop when the duality gap m*mu <= gap-tol * max(1,|t|)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--max-input-mb", o->max_input_mb, "Refuse a problem file larger than this many MiB")
-      ->capture_default_str()
-      ->check(CLI::Range(1e-6, 1e6));
-  sub->add_flag("--verbose-ipopt", o->solver.verbose, "Show Ipopt's iteration log (stderr)");
-  sub->add_flag("--no-reduce{false}", o->solver.reduce,
-                "Solve the full n-channel LMI instead of its n = 1 symmetry reduction (same t*, same certificate checks)");
-  enum_option<LinearSolver>(sub->add_option_function<LinearSolver>(
-      "--linear-solver", [o](const LinearSolver& s) { o->solver.linear_solver = s; },
-      "Ipopt's linear solver for the Newton steps: dense (LAPACK on the dense Hessian, default) or mumps "
-      "(Ipopt's sparse solver; a second opinion, slower)"));
+  add_solver_options(sub, o->solver);
+  add_input_limit_option(sub, o->max_input_mb, "a problem file");
   sub->callback([o, &run]() { run = [o]() { return run_synth(*o); }; });
 }
 

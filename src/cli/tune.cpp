@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
@@ -27,6 +28,7 @@ struct TuneOptions {
   std::string cert;
   bool json = false;
   bool quiet = false;
+  double max_input_mb = default_max_input_mb();
 };
 
 double parse_number(const std::string& text, const std::string& what) {
@@ -76,7 +78,7 @@ std::string default_cert(const std::string& output) {
 int run_tune(const TuneOptions& o) {
   const std::string cert_path = o.cert.empty() ? default_cert(o.output) : o.cert;
   detail::check_outputs({{"-o", o.output}, {"--cert", cert_path}}, {{"problem", o.problem}});
-  const Problem problem = load_problem_file(o.problem);
+  const Problem problem = load_problem_file(o.problem, input_limits(o.max_input_mb));
   const std::vector<TuneParam> params = parse_params(o);
   int count = 0;
   auto trace = [&](const TuneEvaluation& e, double best) {
@@ -177,8 +179,10 @@ void setup_tune(CLI::App& app, Runner& run) {
   enum_option<Integrator>(sub->add_option("--integrator", o->settings.simulation.integrator,
                                           "The replay's integrator (recorded in the certificate; verify re-runs it)"))
       ->default_str("dopri5");
-  sub->add_option("--rtol", o->settings.simulation.rtol, "The replay's relative tolerance")->capture_default_str();
-  sub->add_option("--atol", o->settings.simulation.atol, "The replay's absolute tolerance")->capture_default_str();
+  add_replay_tolerance_options(sub, o->settings.simulation.rtol, o->settings.simulation.atol,
+                               "The replay's relative tolerance", "The replay's absolute tolerance");
+  add_solver_options(sub, o->settings.solver);
+  add_input_limit_option(sub, o->max_input_mb, "a problem file");
   sub->add_option("-o,--output", o->output, "Tuned problem to write")->required();
   sub->add_option("--cert", o->cert, "Its certificate (default: <output stem>.cert.json)");
   sub->add_flag("--json", o->json,

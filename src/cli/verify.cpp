@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json_io.hpp"
@@ -36,7 +37,7 @@ struct VerifyCliOptions {
   bool quiet = false;
   std::string junit;
   double gain_rtol = VerifyOptions{}.gain_rtol;
-  double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
+  double max_input_mb = default_max_input_mb();
 };
 
 struct JunitCase {
@@ -166,8 +167,7 @@ int run_verify(const VerifyCliOptions& o) {
   options.replay = !o.no_replay;
   options.require_replay = o.require_replay;
   options.gain_rtol = o.gain_rtol;
-  ReadLimits limits;
-  limits.max_bytes = static_cast<std::uintmax_t>(std::min(o.max_input_mb, 1e6) * 1048576.0);
+  const ReadLimits limits = input_limits(o.max_input_mb);
   if (!o.problem.empty()) {
     try {
       options.problem = read_json_file(o.problem, limits);
@@ -220,23 +220,6 @@ int run_verify(const VerifyCliOptions& o) {
   return any_rejected ? kExitNo : kExitOk;
 }
 
-// A finite number in (0, max]; CLI11's PositiveNumber accepts nan and prints its range as a
-// 300-digit number.
-// `above` explains the bound `max` when there is one.
-CLI::Validator positive_finite(const std::string& what, double max = std::numeric_limits<double>::max(),
-                               const std::string& above = "") {
-  return CLI::Validator(
-      [what, max, above](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || !(v > 0.0)) {
-          return what + " must be a finite number > 0, got " + text;
-        }
-        if (v > max) return what + " must be at most " + above + ", got " + text;
-        return std::string();
-      },
-      "POSITIVE");
-}
 
 }  // namespace
 
@@ -279,10 +262,7 @@ void setup_verify(CLI::App& app, Runner& run) {
                 "scenario in its problem, or an infeasible claim): the CI gate for gains")
       ->excludes(no_replay);
   sub->add_option("--junit", o->junit, "Also write a JUnit XML report to FILE");
-  sub->add_option("--max-input-mb", o->max_input_mb,
-                  "Refuse input files larger than this many MiB (values above 1e6 mean 1e6)")
-      ->capture_default_str()
-      ->check(positive_finite("--max-input-mb"));
+  add_input_limit_option(sub, o->max_input_mb, "input files");
   sub->add_flag("--json", o->json, "JSON Lines on stdout instead of the text report");
   sub->add_option(
          "--gain-rtol", o->gain_rtol,

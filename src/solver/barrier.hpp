@@ -1,6 +1,6 @@
 #pragma once
-// Internal: the centring objective of the path-following method and the Newton engine that
-// minimises it. Only ipopt_backend.cpp knows the engine is Ipopt.
+// Internal: the centring objective of the path-following method (the engine that minimises
+// it is behind newton_engine.hpp).
 #include <memory>
 #include <string>
 #include <utility>
@@ -128,49 +128,5 @@ class BarrierFunction {
   };
   std::vector<std::vector<RowSet>> rows_;
 };
-
-struct NewtonSettings {
-  int max_iterations = 200;
-  double tol = 1e-10;
-  double acceptable_tol = 1e-7;  // Ipopt's 'acceptable' level of the gradient norm...
-  int acceptable_iter = 5;       // ...held for this many successive iterates also stops
-};
-
-struct NewtonOutcome {
-  Eigen::VectorXd z;
-  int iterations = 0;
-  bool converged = false;        // solved (or solved to acceptable level)
-  bool iteration_limit = false;  // stopped by max_iterations
-  std::string message;
-};
-
-/// Minimises centring objectives from strictly feasible start points with exact derivatives.
-/// One engine serves a whole solve: it sets its backend up once and re-reads only the
-/// tolerances per call. Not shared between threads.
-class NewtonEngine {
- public:
-  NewtonEngine(bool verbose, LinearSolver linear_solver);
-  ~NewtonEngine();
-  NewtonEngine(const NewtonEngine&) = delete;
-  NewtonEngine& operator=(const NewtonEngine&) = delete;
-
-  NewtonOutcome minimise(BarrierFunction& f, const Eigen::VectorXd& z0, const NewtonSettings& s);
-
- private:
-  struct Backend;
-  std::unique_ptr<Backend> backend_;
-};
-
-/// How many getrusage(RUSAGE_SELF) calls Ipopt has made inside NewtonEngine::minimise in
-/// this process, each answered from CLOCK_MONOTONIC instead of a system call (see
-/// ipopt_backend.cpp): a test checks that the interposition is in effect.
-long long ipopt_clock_reads();
-
-/// Tests only: false sends Ipopt's getrusage calls to the system call again (the default,
-/// true, is the cheap clock), so that a test can show the iterates do not depend on it.
-void set_ipopt_cheap_clock(bool enabled);
-
-/// "Ipopt 3.11.9, dense LDL^T" or "Ipopt 3.11.9, MUMPS".
-std::string newton_engine_name(LinearSolver linear_solver);
 
 }  // namespace helisynth::detail

@@ -16,7 +16,8 @@
 #include <Eigen/Eigenvalues>
 
 #include "solver/barrier.hpp"
-#include "solver/ipopt/dense_linear_solver.hpp"
+#include "solver/dense_solve.hpp"
+#include "solver/newton_engine.hpp"
 #include "helisynth/json.hpp"
 #include "formats/format.hpp"
 #include "solver/reduce.hpp"
@@ -208,7 +209,7 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
 
 // Follows the central path of `mode` from z0 until barrier_degree * mu <= gap_tol * scale.
 // Intermediate centres are loose (a Newton decrement well below 1 is all path-following
-// needs); the last one is polished to newton_tol, because the gap bound and the dual point
+// needs); the last one is polished to newton.tol, because the gap bound and the dual point
 // are only as good as its centring.
 // mu_start > 0 resumes the path at that weight (a warm start) instead of the most central one.
 // A warm path (mu_start > 0, from another problem's point) gives up at its first stall
@@ -216,12 +217,12 @@ double most_central_mu(const Lmi& lmi, BarrierMode mode, double margin, const Ei
 PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMode mode, double margin,
                         Eigen::VectorXd z0, const SolverSettings& s, double mu_start = 0.0) {
   PathOutcome out;
-  detail::NewtonSettings loose;
-  loose.max_iterations = s.max_newton;
-  loose.tol = std::max(s.newton_tol, 1e-3);
-  detail::NewtonSettings tight = loose;
-  tight.tol = s.newton_tol;
-  // Ipopt's 'acceptable' stop (measured on the bundled and reference problems: about 20% fewer
+  detail::NewtonLimits loose;
+  loose.max_iterations = s.newton.max_iterations;
+  loose.tol = std::max(s.newton.tol, 1e-3);
+  detail::NewtonLimits tight = loose;
+  tight.tol = s.newton.tol;
+  // The engine's 'acceptable' stop (measured on the bundled and reference problems: about 20% fewer
   // Newton iterations than without it): a loose step ends after four iterates with gradient below 1; the
   // last centre after two below 1e-5, because at small mu the gradient's rounding floor
   // (S_k has condition ~1/mu) sits near 1e-6, far above the 1e-10 target. That is accurate
@@ -242,15 +243,15 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
   // (e.g. when a free eps must travel to its far bound), where Newton crawls about one radius
   // per iteration. A loose centring is therefore capped, and when it fails the path retreats
   // to the last centre with a shorter step sigma <- sqrt(sigma).
-  loose.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
+  loose.max_iterations = std::min(s.newton.max_iterations, kLooseNewtonCap);
   // The last centring of a path starts at the predictor's point, a few Newton steps from its
-  // centre. When Ipopt's gradient test has not passed after kLooseNewtonCap iterations it is
+  // centre. When the engine's gradient test has not passed after kLooseNewtonCap iterations it is
   // at the rounding floor: near the feasibility boundary the objective's rounding noise
-  // stalls Ipopt's line search with a gradient of ~1e-5 (steps of ~1e-9 cut to 2e-3 of their
+  // stalls the engine's line search with a gradient of ~1e-5 (steps of ~1e-9 cut to 2e-3 of their
   // length, 200 iterations until its limit). The Newton decrement, measured after the call,
   // then decides as it does for a loose step. An analytic centre (Centre) is one centring
   // from wherever phase 1 ended, so it keeps the full budget.
-  if (mode != BarrierMode::Centre) tight.max_iterations = std::min(s.max_newton, kLooseNewtonCap);
+  if (mode != BarrierMode::Centre) tight.max_iterations = std::min(s.newton.max_iterations, kLooseNewtonCap);
   double sigma = s.mu_factor;
   Eigen::VectorXd centre;
   double centre_mu = 0.0;
@@ -269,9 +270,9 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     out.gap = f.barrier_degree() * mu;
     const bool inside = f.evaluate(r.z.data());
     // The decrement costs a Hessian and a factorisation: measure it where it decides
-    // something (the last centre, or a centring that Ipopt did not call converged).
-    if (inside && (last || !r.converged)) out.decrement = newton_decrement(f, r.z);
-    const bool stalled = !inside || (!r.converged && out.decrement > 0.5);
+    // something (the last centre, or a centring that the engine did not call converged).
+    if (inside && (last || !r.converged())) out.decrement = newton_decrement(f, r.z);
+    const bool stalled = !inside || (!r.converged() && out.decrement > 0.5);
     if (stalled && mu_start > 0.0) {
       out.ok = false;
       out.failure = SolveReason::NumericalFailure;
@@ -293,9 +294,9 @@ PathOutcome follow_path(detail::NewtonEngine& engine, const Lmi& lmi, BarrierMod
     }
     out.z = r.z;
     out.centres.emplace_back(mu, out.z);
-    if (!r.converged && out.decrement > 0.5) {
+    if (!r.converged() && out.decrement > 0.5) {
       out.ok = false;
-      out.failure = r.iteration_limit ? SolveReason::IterationLimit : SolveReason::NumericalFailure;
+      out.failure = r.stop == detail::NewtonStop::IterationLimit ? SolveReason::IterationLimit : SolveReason::NumericalFailure;
       out.message = "centring did not converge: " + r.message;
       return out;
     }
@@ -401,9 +402,9 @@ std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lm
     }
   }
   BarrierFunction f(lmi, BarrierMode::Feasibility, mu, 0.0, lmi.params.radius);
-  detail::NewtonSettings ns;
-  ns.max_iterations = s.max_newton;
-  ns.tol = s.newton_tol;
+  detail::NewtonLimits ns;
+  ns.max_iterations = s.newton.max_iterations;
+  ns.tol = s.newton.tol;
   ns.acceptable_tol = 1e3 * ns.tol;
   ns.acceptable_iter = 2;
   const detail::NewtonOutcome r = engine.minimise(f, z, ns);
@@ -444,7 +445,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
                          const WarmStart* warm = nullptr) {
   SolveResult res;
   res.objective = objective;
-  res.info.engine = detail::newton_engine_name(settings.linear_solver);
+  res.info.engine = detail::newton_engine_name(settings.newton);
 
   // Phase 1, feasp: minimise t over (x, t).
   Eigen::VectorXd z0 = warm ? warm_point(lmi, *warm) : Eigen::VectorXd();
@@ -452,7 +453,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
   const double mu_start = res.info.warm_started ? warm->mu : 0.0;
   if (!res.info.warm_started) z0 = lift_t(lmi, initial_point(lmi), 1.0);
 
-  detail::NewtonEngine engine(settings.verbose, settings.linear_solver);
+  detail::NewtonEngine engine(settings.newton);
   PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
   if (res.info.warm_started && !p1.ok) {
     // A start too far from the new centre at that mu: the cold start decides (and the
@@ -616,7 +617,7 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
     for (std::size_t j = 0; j < lmi.blocks.size(); ++j)
       res.dual.push_back({lmi.blocks[j].name, Eigen::MatrixXd::Zero(lmi.blocks[j].size, lmi.blocks[j].size)});
     for (const auto& [k, z] : witness) res.dual[static_cast<std::size_t>(k)].Z(0, 0) = z;
-    res.info.engine = detail::newton_engine_name(settings.linear_solver);
+    res.info.engine = detail::newton_engine_name(settings.newton);
     res.info.reason = SolveReason::Decided;
     res.info.message = "the hard bounds (free eps) cannot hold inside |x|_2 <= radius " + detail::sci3(lmi.params.radius) +
                        ": feasp's program has no point";
@@ -654,10 +655,12 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
 }  // namespace
 
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
+  validate(settings);
   return solve_lmi_from(lmi, objective, settings, nullptr);
 }
 
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start) {
+  validate(settings);
   return solve_lmi_from(lmi, objective, settings, &start);
 }
 

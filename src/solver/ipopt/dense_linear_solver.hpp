@@ -17,13 +17,6 @@
 
 namespace helisynth::detail {
 
-/// Solves H x = b for a symmetric positive definite H (lower triangle read) by LAPACK's
-/// blocked Cholesky (dpotrf/dpotrs): nullopt when the factorisation finds H not positive
-/// definite. The path-following's own dense solves (predictor, Newton decrement, first mu)
-/// use it: OpenBLAS's kernels are 2-4x Eigen's portable ones from a few hundred unknowns on
-/// (docs/PERFORMANCE.md).
-std::optional<Eigen::VectorXd> spd_solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& b);
-
 using fortran_int = int;  // Ipopt's FORTRAN_INTEGER_TYPE (checked where Ipopt is included)
 
 /// Makes Ipopt's `linear_solver ma27` use the functions below (process-wide, idempotent:

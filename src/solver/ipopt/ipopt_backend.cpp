@@ -15,6 +15,8 @@
 
 #include "solver/barrier.hpp"
 #include "solver/ipopt/dense_linear_solver.hpp"
+#include "solver/ipopt/ipopt_clock.hpp"
+#include "solver/newton_engine.hpp"
 
 namespace helisynth::detail {
 namespace {
@@ -149,8 +151,8 @@ class CentringNlp : public Ipopt::TNLP {
 
 }  // namespace
 
-std::string newton_engine_name(LinearSolver linear_solver) {
-  return std::string("Ipopt ") + IPOPT_VERSION + (linear_solver == LinearSolver::Dense ? ", dense LDL^T" : ", MUMPS");
+std::string newton_engine_name(const NewtonEngineSettings& settings) {
+  return std::string("Ipopt ") + IPOPT_VERSION + (settings.linear_solver == LinearSolver::Dense ? ", dense LDL^T" : ", MUMPS");
 }
 
 struct NewtonEngine::Backend {
@@ -162,7 +164,9 @@ struct NewtonEngine::Backend {
   Ipopt::SmartPtr<CentringNlp> nlp;
 };
 
-NewtonEngine::NewtonEngine(bool verbose, LinearSolver linear_solver) : backend_(std::make_unique<Backend>()) {
+NewtonEngine::NewtonEngine(const NewtonEngineSettings& settings) : backend_(std::make_unique<Backend>()) {
+  const bool verbose = settings.verbose;
+  const LinearSolver linear_solver = settings.linear_solver;
   // Initialize() parses options and sets up the journals, which costs more than a centring
   // step of a small LMI: do it once per solve. The per-call tolerances are set in minimise();
   // OptimizeTNLP reads the options anew on every call.
@@ -202,10 +206,11 @@ NewtonEngine::NewtonEngine(bool verbose, LinearSolver linear_solver) : backend_(
 
 NewtonEngine::~NewtonEngine() = default;
 
-NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& z0, const NewtonSettings& s) {
+NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& z0, const NewtonLimits& s) {
   NewtonOutcome out;
   out.z = z0;
   if (!backend_->ready) {
+    out.stop = NewtonStop::EngineFailure;
     out.message = "Ipopt failed to initialise";
     return out;
   }
@@ -214,7 +219,7 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
   // set equal below), it returns z0 untouched, and the call costs its whole set-up (~1/3 of a
   // Newton iteration of a small LMI). The same test here gives the same outcome without it.
   if (f.evaluate(z0.data()) && f.gradient().lpNorm<Eigen::Infinity>() <= s.tol) {
-    out.converged = true;
+    out.stop = NewtonStop::Centred;
     out.message = "centred";
     return out;
   }
@@ -243,34 +248,39 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
   // the caller measures the Newton decrement itself before trusting it.
   switch (status) {
     case Ipopt::Solve_Succeeded:
-      out.converged = true;
+      out.stop = NewtonStop::Centred;
       out.message = "centred";
       break;
     case Ipopt::Solved_To_Acceptable_Level:
-      out.converged = true;
+      out.stop = NewtonStop::Acceptable;
       out.message = "centred to Ipopt's acceptable level";
       break;
     case Ipopt::Search_Direction_Becomes_Too_Small:
-      out.converged = true;
+      out.stop = NewtonStop::TinyStep;
       out.message = "Newton step below rounding level";
       break;
     case Ipopt::Maximum_Iterations_Exceeded:
-      out.iteration_limit = true;
+      out.stop = NewtonStop::IterationLimit;
       out.message = "Ipopt iteration limit reached";
       break;
     case Ipopt::Diverging_Iterates:
+      out.stop = NewtonStop::Diverging;
       out.message = "iterates diverging (unbounded objective)";
       break;
     case Ipopt::Error_In_Step_Computation:
+      out.stop = NewtonStop::StepFailure;
       out.message = "Ipopt could not compute a step";
       break;
     case Ipopt::Restoration_Failed:
+      out.stop = NewtonStop::LineSearchFailure;
       out.message = "Ipopt line search failed";
       break;
     case Ipopt::Invalid_Number_Detected:
+      out.stop = NewtonStop::NonFinite;
       out.message = "non-finite derivative";
       break;
     default:
+      out.stop = NewtonStop::EngineFailure;
       out.message = "Ipopt stopped with status " + std::to_string(static_cast<int>(status));
       break;
   }
