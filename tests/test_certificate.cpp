@@ -24,6 +24,7 @@
 #include "helisynth/lmi.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -331,10 +332,7 @@ TEST(EnumNames, MatchTheSchemas) {
 }
 
 #ifdef HELISYNTH_BINARY
-int run_cli(const std::string& args) {
-  const int status = std::system((std::string(HELISYNTH_BINARY) + " " + args).c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using test::run_status;
 
 std::string temp(const std::string& name) { return ::testing::TempDir() + "/test_certificate_" + name; }
 
@@ -349,7 +347,7 @@ double reference_tstar(const std::string& name) {
 
 TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
   const std::string cert = temp("default.cert.json"), out = temp("synth.json");
-  ASSERT_EQ(run_cli("synth " + source_path("problems/default.json") + " -o " + cert + " --json -q > " + out), 0);
+  ASSERT_EQ(run_status("synth " + source_path("problems/default.json") + " -o " + cert + " --json -q > " + out), 0);
   const json s = read_json(out);
   std::set<std::string> keys;
   for (auto it = s.begin(); it != s.end(); ++it) keys.insert(it.key());
@@ -381,7 +379,7 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
 
   // An infeasible problem: no gains, exit 1.
   const std::string paper = temp("paper.cert.json"), paper_out = temp("paper_synth.json");
-  ASSERT_EQ(run_cli("synth " + source_path("problems/aerospace2023.json") + " -o " + paper + " --json -q > " + paper_out), 1);
+  ASSERT_EQ(run_status("synth " + source_path("problems/aerospace2023.json") + " -o " + paper + " --json -q > " + paper_out), 1);
   const json q = read_json(paper_out);
   EXPECT_EQ(q.at("status"), "infeasible");
   EXPECT_TRUE(q.at("L1").is_null());
@@ -390,11 +388,11 @@ TEST(Cli, SynthJsonSummaryHasTheDocumentedKeysAndAgreesWithTheCertificate) {
 
 TEST(Cli, SimulateReadsGainsAndEpsFromARealCertificate) {
   const std::string cert = temp("gains.cert.json");
-  ASSERT_EQ(run_cli("synth " + source_path("problems/default.json") + " -o " + cert + " -q --no-replay"), 0);
+  ASSERT_EQ(run_status("synth " + source_path("problems/default.json") + " -o " + cert + " -q --no-replay"), 0);
   const std::string out = temp("simulate.json");
   // The certificate's gains replace the replay problem's published ones (a warning says the
   // certificate is for another problem).
-  const int code = run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + cert +
+  const int code = run_status("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + cert +
                            " --json > " + out + " 2>/dev/null");
   const Certificate c = load_certificate_file(cert);
   const Problem p = load_problem_file(source_path("problems/paper-gains-replay.json"));
@@ -409,25 +407,25 @@ TEST(Cli, SimulateReadsGainsAndEpsFromARealCertificate) {
   // A hand-made file with only gains is not a certificate; an infeasible one has no gains.
   const std::string partial = temp("partial.cert.json");
   std::ofstream(partial) << json{{"gains", {{"L1", c.gains.L1}, {"L2", c.gains.L2}}}};
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + partial +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + partial +
                     " >/dev/null 2>&1"),
             2);
   const std::string paper = temp("paper_gains.cert.json");
-  ASSERT_EQ(run_cli("synth " + source_path("problems/aerospace2023.json") + " -o " + paper + " -q"), 1);
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + paper +
+  ASSERT_EQ(run_status("synth " + source_path("problems/aerospace2023.json") + " -o " + paper + " -q"), 1);
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") + " --cert " + paper +
                     " >/dev/null 2>&1"),
             2);
 }
 
 TEST(Cli, EnumOptionsTakeTheTableNamesOnly) {
   const std::string problem = source_path("problems/paper-gains-replay.json");
-  EXPECT_EQ(run_cli("simulate " + problem + " --law quadratic --integrator dopri5 >/dev/null 2>&1"), 1);
-  EXPECT_EQ(run_cli("simulate " + problem + " --integrator euler >/dev/null 2>&1"), 2);
-  EXPECT_EQ(run_cli("simulate " + problem + " --law lqr >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_status("simulate " + problem + " --law quadratic --integrator dopri5 >/dev/null 2>&1"), 1);
+  EXPECT_EQ(run_status("simulate " + problem + " --integrator euler >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_status("simulate " + problem + " --law lqr >/dev/null 2>&1"), 2);
   // CLI11's CheckedTransformer alone would also take the enum's integer code.
-  EXPECT_EQ(run_cli("simulate " + problem + " --law 1 >/dev/null 2>&1"), 2);
-  EXPECT_EQ(run_cli("simulate " + problem + " --integrator 0 >/dev/null 2>&1"), 2);
-  EXPECT_EQ(run_cli("synth " + problem + " --objective fastest -o " + temp("x.json") + " >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_status("simulate " + problem + " --law 1 >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_status("simulate " + problem + " --integrator 0 >/dev/null 2>&1"), 2);
+  EXPECT_EQ(run_status("synth " + problem + " --objective fastest -o " + temp("x.json") + " >/dev/null 2>&1"), 2);
 }
 #endif
 

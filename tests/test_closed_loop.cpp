@@ -23,6 +23,7 @@
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/problem.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -754,10 +755,7 @@ TEST(ProblemFiles, PaperGainsReplayHoldsEveryConstraint) {
 }
 
 #ifdef HELISYNTH_BINARY
-int run_cli(const std::string& args) {
-  const int status = std::system((std::string(HELISYNTH_BINARY) + " " + args).c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using test::run_status;
 
 // Work and output are bounded: the step limit ends a run without a verdict (exit 3), and a CSV
 // whose estimated size (rows x 42 columns x 24 bytes) exceeds --max-csv-mb is refused before
@@ -766,13 +764,13 @@ TEST(Cli, SimulateBoundsWorkAndOutput) {
   const std::string dir = ::testing::TempDir();
   const std::string csv = dir + "/bounded.csv", err = dir + "/bounded.err";
   std::remove(csv.c_str());
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") +
                     " --max-steps 100 >/dev/null 2>" + err),
             3);
   std::stringstream text;
   text << std::ifstream(err).rdbuf();
   EXPECT_NE(text.str().find("integration stopped after 100 steps"), std::string::npos) << text.str();
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") + " --csv " + csv +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") + " --csv " + csv +
                     " --max-csv-mb 10 >/dev/null 2>" + err),
             2);
   std::stringstream refused;
@@ -788,7 +786,7 @@ TEST(Cli, SimulateWritesCsvAndJsonAndExitCodes) {
   const std::string dir = ::testing::TempDir();
   const std::string csv = dir + "/replay.csv", json = dir + "/replay.json";
   std::remove(csv.c_str());
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") +
                     " --json --csv " + csv + " > " + json + " 2>/dev/null"),
             0);
   std::ifstream in(csv);
@@ -803,15 +801,15 @@ TEST(Cli, SimulateWritesCsvAndJsonAndExitCodes) {
   EXPECT_EQ(rows, summary["samples"].get<std::size_t>());
 
   EXPECT_EQ(
-      run_cli("simulate " + source_path("problems/aerospace2023.json") + " >/dev/null 2>&1"), 1);
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+      run_status("simulate " + source_path("problems/aerospace2023.json") + " >/dev/null 2>&1"), 1);
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") +
                     " --law quadratic >/dev/null 2>&1"),
             1);
   // rk4 at 1 ms: no verdict, exit 3.
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/paper-gains-replay.json") +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/paper-gains-replay.json") +
                     " --integrator rk4 --step 1e-3 >/dev/null 2>&1"),
             3);
-  EXPECT_EQ(run_cli("simulate " + source_path("problems/aerospace2023.json") +
+  EXPECT_EQ(run_status("simulate " + source_path("problems/aerospace2023.json") +
                     " --cert /nonexistent.json >/dev/null 2>&1"),
             2);
 }

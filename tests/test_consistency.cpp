@@ -20,19 +20,15 @@
 #include <nlohmann/json.hpp>
 
 #include "formats/format.hpp"
+#include "support/cli.hpp"
 
 namespace {
 
 using nlohmann::json;
 
-std::string source_path(const std::string& rel) { return std::string(HELISYNTH_SOURCE_DIR) + "/" + rel; }
+using helisynth::test::source_path;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using helisynth::test::slurp;
 
 json read_json(const std::string& path) { return json::parse(slurp(path)); }
 
@@ -48,22 +44,10 @@ std::string temp_dir() {
   return made ? std::string(made) : ::testing::TempDir();
 }
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
+using helisynth::test::CliRun;
 
 // Runs `helisynth ARGS` with stdout and stderr captured in files of `dir`.
-CliRun run(const std::string& dir, const std::string& args) {
-  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
-  const int status =
-      std::system((std::string(HELISYNTH_BINARY) + " " + args + " > " + out + " 2> " + err).c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
+CliRun run(const std::string& dir, const std::string& args) { return helisynth::test::run_cli(args, dir); }
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

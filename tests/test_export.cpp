@@ -182,28 +182,11 @@ TEST(ExportCli, WritesTheProblemsProgramAndNothingOnBadInput) {
 
 // ------------------------------------------------------------------ gains (c, yaml, matlab)
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
+using test::slurp;
+using Outcome = test::CliRun;
 
 // Runs a shell command, stdout and stderr to files in `dir`.
-Outcome shell(const std::string& dir, const std::string& cmd) {
-  const std::string o = dir + "/.stdout", e = dir + "/.stderr";
-  const int status = std::system((cmd + " >'" + o + "' 2>'" + e + "'").c_str());
-  Outcome r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+Outcome shell(const std::string& dir, const std::string& cmd) { return test::run_shell(cmd, dir + "/.stdout", dir + "/.stderr"); }
 
 using nlohmann::json;
 using Numbers = std::map<std::string, double>;
@@ -318,6 +301,7 @@ void check_c_header(const std::string& name) {
   // uses nothing of it: both under -std=c99 -Wall -Wextra -Werror -pedantic.
   std::ofstream(path("print.c")) << R"(#include <stdio.h>
 #include "gains.h"
+#include "support/cli.hpp"
 #include "gains.h" /* the include guard */
 static void p(const char* name, double v) { printf("%s %a\n", name, v); }
 static void m(const char* name, const double* a, int n) {

@@ -30,6 +30,7 @@
 #include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "hostile_inputs.hpp"
+#include "support/cli.hpp"
 #include "formats/temp_file_guard.hpp"
 
 namespace helisynth {
@@ -37,53 +38,15 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::CliRun;
+using test::slurp;
 
 json bundled(const std::string& name) {
   return json::parse(slurp(std::string(HELISYNTH_SOURCE_DIR) + "/problems/" + name));
 }
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-class Hardening : public ::testing::Test {
+class Hardening : public test::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "helisynth_hardening_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::remove_all(dir_);
-    ASSERT_TRUE(fs::create_directories(dir_));
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  void write(const std::string& name, const json& j) const {
-    std::ofstream(path(name)) << j.dump(2) << "\n";
-  }
-  void write_text(const std::string& name, const std::string& text) const {
-    std::ofstream(path(name), std::ios::binary) << text;
-  }
-  json read(const std::string& name) const { return json::parse(slurp(path(name))); }
-
-  CliRun run(const std::string& args) const {
-    CliRun r;
-    const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >'" + path("stdout") +
-                            "' 2>'" + path("stderr") + "'";
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
-  }
-
   // synth of `problem` into `cert`; the exit code is the claim (0 feasible, 1 infeasible).
   int synth(const json& problem, const std::string& cert) const {
     write(cert + ".problem.json", problem);
@@ -99,8 +62,6 @@ class Hardening : public ::testing::Test {
     }
     return out;
   }
-
-  std::string dir_;
 };
 
 // One verify report line of a check: "  FAIL  NAME  DETAIL".
@@ -786,14 +747,10 @@ class Outputs : public Hardening {
   // Runs `args` with a reader on the FIFO `fifo` copying what it gets to `got` (timeout: a
   // writer that never opens the FIFO cannot hang the test).
   CliRun run_with_fifo_reader(const std::string& args, const std::string& fifo, const std::string& got) const {
-    const std::string cmd = "timeout 60 cat '" + fifo + "' >'" + got + "' & r=$!; " + HELISYNTH_BINARY + " " +
-                            args + " >'" + path("stdout") + "' 2>'" + path("stderr") + "'; c=$?; wait $r; exit $c";
-    CliRun r;
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
+    // The reader's own messages go to /dev/null: stdout and stderr are the binary's.
+    return test::run_shell("{ timeout 60 cat '" + fifo + "' >'" + got + "' 2>/dev/null & r=$!; " + HELISYNTH_BINARY +
+                               " " + args + "; c=$?; wait $r; exit $c; }",
+                           path("stdout"), path("stderr"));
   }
 
   // The folder's entries whose names start with ".helisynth-" (temporary files left behind).

@@ -20,32 +20,19 @@
 
 #include "helisynth/export.hpp"
 #include "helisynth/error.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
 
 using nlohmann::json;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using helisynth::test::slurp;
+using Outcome = helisynth::test::CliRun;
 
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
-
+// Runs a shell command in `dir`, stdout and stderr to files there.
 Outcome shell(const std::string& dir, const std::string& cmd) {
-  const std::string o = dir + "/.stdout", e = dir + "/.stderr";
-  const int status = std::system(("cd '" + dir + "' && " + cmd + " >'" + o + "' 2>'" + e + "'").c_str());
-  Outcome r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
+  return helisynth::test::run_shell("cd '" + dir + "' && " + cmd, dir + "/.stdout", dir + "/.stderr");
 }
 
 // Line 1 of CSDP's solution file: y = (x, t).

@@ -20,6 +20,7 @@
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
 #include "solver/reduce.hpp"
+#include "support/lmi_fixtures.hpp"
 
 namespace helisynth {
 namespace {
@@ -114,15 +115,7 @@ TEST(Reduce, ReducedAndFullAgreeAndBothVerify) {
 // At the lifted point every block is the reduced block (x) I_n (or the same 1 x 1 block):
 // the largest eigenvalues, computed from the full blocks, are the reduced ones.
 TEST(Reduce, LiftedPointHasTheReducedEigenvalues) {
-  LmiParams p;
-  p.M1 = 0.01;
-  p.M2 = 0.01;
-  for (auto& e : p.epsilon) {
-    e.free = true;
-    e.min = 0.01;
-    e.max = 1000.0;
-  }
-  p.channels = 3;
+  const LmiParams p = test::feasible_params(3);
   const Lmi full = build_lmi(p);
   const Lmi reduced = detail::reduce_lmi(full);
   SolverSettings s;
@@ -138,15 +131,7 @@ TEST(Reduce, LiftedPointHasTheReducedEigenvalues) {
 // The reduction covers the phase-2 objectives: the full problem's max-decay optimum and
 // analytic centre are isotropic (unique or invariant), so both routes agree on gamma.
 TEST(Reduce, PhaseTwoObjectivesAgreeWithTheFullSolve) {
-  LmiParams p;
-  p.M1 = 0.01;
-  p.M2 = 0.01;
-  for (auto& e : p.epsilon) {
-    e.free = true;
-    e.min = 0.01;
-    e.max = 1000.0;
-  }
-  p.channels = 2;
+  const LmiParams p = test::feasible_params(2);
   const Lmi lmi = build_lmi(p);
   SolverSettings full;
   full.reduce = false;

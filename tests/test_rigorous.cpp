@@ -44,11 +44,16 @@ bool is_exact_spectral(const MatrixXd& A, const VectorXd& d) {
   return Q * Q == MatrixXd::Identity(8, 8) && Q * A * Q == MatrixXd(d.asDiagonal());
 }
 
+// The proof for the matrix of exact spectrum d (checked exact first).
+DefinitenessProof proof_of_exact_spectrum(const VectorXd& d) {
+  const MatrixXd A = exact_spectral(d);
+  EXPECT_TRUE(is_exact_spectral(A, d));
+  return prove_positive_definite(A, MatrixXd::Zero(8, 8));
+}
+
 TEST(ProvePositiveDefinite, HouseholderSpectrumWithKnownMinimum) {
   const VectorXd d = spectrum(0x1p-20);
-  const MatrixXd A = exact_spectral(d);
-  ASSERT_TRUE(is_exact_spectral(A, d));
-  const DefinitenessProof p = prove_positive_definite(A, zeros(8));
+  const DefinitenessProof p = proof_of_exact_spectrum(d);
   ASSERT_TRUE(p.proven) << p.detail;
   EXPECT_LE(p.lower_bound, 0x1p-20);
   EXPECT_GE(p.lower_bound, 0.98 * 0x1p-20) << p.detail;
@@ -357,9 +362,7 @@ TEST(ProveInfeasible, MalformedDualNotProven) {
 // bracketed, and the Rayleigh bound is within a few ulps of the norm above it.
 TEST(ProvePositiveDefinite, UpperBoundOnLambdaMinBracketsTheExactValue) {
   const VectorXd d = spectrum(0x1p-20);
-  const MatrixXd A = exact_spectral(d);
-  ASSERT_TRUE(is_exact_spectral(A, d));
-  const DefinitenessProof p = prove_positive_definite(A, zeros(8));
+  const DefinitenessProof p = proof_of_exact_spectrum(d);
   ASSERT_TRUE(p.proven) << p.detail;
   EXPECT_LE(p.lower_bound, 0x1p-20);
   EXPECT_GE(p.upper_bound, 0x1p-20);

@@ -29,6 +29,7 @@
 #include "helisynth/synthesise.hpp"
 #include "helisynth/verify.hpp"
 #include "support/reference_forms.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -562,19 +563,11 @@ TEST(SoundFrontier, AttitudeScaleBracketsTheReference) {
 // ---------------------------------------------------------------------------------------------
 // Through the binary: synth's exit 4 and its recovery hint, envelope.
 
-int run_cli(const std::string& args) {
-  const int status = std::system((std::string(HELISYNTH_BINARY) + " " + args).c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using test::run_status;
 
 std::string temp(const std::string& name) { return ::testing::TempDir() + "/test_sound_form_" + name; }
 
-std::string slurp(const std::string& file) {
-  std::ifstream in(file);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 void write(const std::string& file, const json& doc) { std::ofstream(file) << doc.dump(2); }
 
@@ -588,7 +581,7 @@ TEST(SynthCli, FeasibleLmiWithAFailedReplayExitsFourAndKeepsTheCertificate) {
                     log = temp("halved.log");
   write(problem, doc);
   std::remove(cert.c_str());
-  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 4);
+  EXPECT_EQ(run_status("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 4);
   const json summary = json::parse(slurp(out));
   EXPECT_EQ(summary.at("status"), "feasible");
   EXPECT_LT(summary.at("t").get<double>(), 0.0);
@@ -601,9 +594,9 @@ TEST(SynthCli, FeasibleLmiWithAFailedReplayExitsFourAndKeepsTheCertificate) {
   EXPECT_EQ(text.find("stayed in the"), std::string::npos) << text;
   // The certificate is written for inspection, and verify rejects it.
   EXPECT_EQ(json::parse(slurp(cert)).at("status"), "feasible");
-  EXPECT_EQ(run_cli("verify " + cert + " -q"), 1);
+  EXPECT_EQ(run_status("verify " + cert + " -q"), 1);
   // -q: silent, same exit code.
-  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " -q 2> " + log), 4);
+  EXPECT_EQ(run_status("synth " + problem + " -o " + cert + " -q 2> " + log), 4);
   EXPECT_EQ(slurp(log), "");
 }
 
@@ -617,7 +610,7 @@ TEST(SynthCli, InfeasibleDomainProblemGetsTheLargestBoxesOfItsShape) {
   const std::string problem = temp("hint.json"), cert = temp("hint.cert.json"), out = temp("hint.out"),
                     log = temp("hint.log");
   write(problem, doc);
-  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
+  EXPECT_EQ(run_status("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
   const json hint = json::parse(slurp(out)).at("hint");
   const double attitude = hint.at("attitude").at("values").at(0).get<double>();
   EXPECT_GE(attitude, 0.0403629 * (1 - 1e-3));  // bisection to 1e-3 relative
@@ -633,7 +626,7 @@ TEST(SynthCli, InfeasibleDomainProblemGetsTheLargestBoxesOfItsShape) {
   const json tight = {{"min", 0.01}, {"max", 100}};
   doc["lmi"]["epsilon"] = {1, 1, tight, tight, tight, tight, tight, tight};
   write(problem, doc);
-  EXPECT_EQ(run_cli("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
+  EXPECT_EQ(run_status("synth " + problem + " -o " + cert + " --json > " + out + " 2> " + log), 1);
   EXPECT_TRUE(json::parse(slurp(out)).at("hint").at("attitude").at("scale").is_null());
   EXPECT_NE(slurp(log).find("hint: no attitude box of this shape is certifiable"), std::string::npos);
 }
@@ -643,7 +636,7 @@ TEST(SynthCli, InfeasibleDomainProblemGetsTheLargestBoxesOfItsShape) {
 // inside it the largest attitude scale is above 1, just outside below 1.
 TEST(EnvelopeCli, CrossesTheReferenceRateFrontierAtTheProblemsAttitudeBox) {
   const std::string out = temp("envelope.jsonl");
-  ASSERT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 1.28:1.285:2 --tol 1e-4 -q -o " + out), 0);
+  ASSERT_EQ(run_status("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 1.28:1.285:2 --tol 1e-4 -q -o " + out), 0);
   std::istringstream lines(slurp(out));
   std::vector<json> records;
   for (std::string line; std::getline(lines, line);) records.push_back(json::parse(line));
@@ -653,12 +646,12 @@ TEST(EnvelopeCli, CrossesTheReferenceRateFrontierAtTheProblemsAttitudeBox) {
   EXPECT_LT(records[1].at("attitude_scale_hi").get<double>(), 1.0);
   EXPECT_NEAR(records[1].at("rates").at(0).get<double>(), 0.257, 1e-12);
   // Far outside the rate frontier of any attitude box: null attitude fields.
-  ASSERT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 3:3:1 -q -o " + out), 0);
+  ASSERT_EQ(run_status("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json --rates 3:3:1 -q -o " + out), 0);
   const json far = json::parse(slurp(out));
   EXPECT_TRUE(far.at("attitude").is_null());
   EXPECT_TRUE(far.at("attitude_scale_lo").is_null());
   // A paper-form problem has no attitude box to trade: exit 2.
-  EXPECT_EQ(run_cli("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/certified.json -q 2> " + temp("env.err")), 2);
+  EXPECT_EQ(run_status("envelope " + std::string(HELISYNTH_SOURCE_DIR) + "/problems/certified.json -q 2> " + temp("env.err")), 2);
   EXPECT_NE(slurp(temp("env.err")).find("the envelope needs the sound form"), std::string::npos);
 }
 

@@ -32,6 +32,7 @@
 #include "helisynth/synthesise.hpp"
 #include "helisynth/worker_pool.hpp"
 #include "formats/json_schema.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -504,17 +505,8 @@ TEST(SweepMerge, IndexListCompressesRuns) {
 // ------------------------------------------------------------------------------------------
 // The command line
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::CliRun;
+using test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
@@ -531,28 +523,7 @@ std::vector<std::string> stable_lines(const std::string& text) {
   return out;
 }
 
-class SweepCli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "helisynth_sweep_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    ASSERT_TRUE(std::filesystem::create_directories(dir_));
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  CliRun run(const std::string& args) const {
-    const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >'" + path("stdout") + "' 2>'" +
-                            path("stderr") + "'";
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
-  }
-  std::string dir_;
-};
+using SweepCli = test::CliTest;
 
 const std::string kPaper = source("problems/aerospace2023.json");
 const std::string kGrid = " --vary lmi.M1=0.05,0.2 --vary lmi.M2=0.1:0.4:4";

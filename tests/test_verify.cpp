@@ -28,6 +28,7 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/solve.hpp"
 #include "helisynth/verify.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -656,46 +657,10 @@ TEST(VerifyUnreadable, StructuralErrorsNameTheirPath) {
 // ---------------------------------------------------------------------------------------------
 // The command line, end to end.
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
+using test::CliRun;
+using test::slurp;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class VerifyCli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "helisynth_verify_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    ASSERT_TRUE(std::filesystem::create_directories(dir_));
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  void write(const std::string& name, const json& j) const {
-    std::ofstream(path(name)) << j.dump(2) << "\n";
-  }
-
-  CliRun run(const std::string& args) const {
-    CliRun r;
-    const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >'" + path("stdout") +
-                            "' 2>'" + path("stderr") + "'";
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
-  }
-
-  std::string dir_;
-};
+using VerifyCli = test::CliTest;
 
 TEST_F(VerifyCli, SynthThenVerify) {
   write("feasible.json", feasible_problem());

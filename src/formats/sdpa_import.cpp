@@ -304,6 +304,76 @@ ExternalSolution read_sdpa_output(const std::string& text, const SdpaStructure& 
   return sol;
 }
 
+namespace {
+
+// The hard eps bounds are not relaxed by t, and an interior-point solver meets them only to
+// its tolerance (CSDP's point of problems/certified.json has eps4 = 1000.00000008 against
+// max 1000): a free eps outside [min, max] is put on the bound, and every lambda_max is then
+// computed at that point, which is the one the certificate records and verify checks.
+// Returns the names of the eps moved ("" for none); `largest` gets the largest relative move.
+std::string clamp_free_eps(const Lmi& lmi, Eigen::VectorXd& x, double& largest) {
+  largest = 0.0;
+  std::string names;
+  for (std::size_t i = 0; i < lmi.variables.eps.size(); ++i) {
+    const int k = lmi.variables.eps[i];
+    if (k < 0) continue;
+    const EpsilonSpec& spec = lmi.params.epsilon[i];
+    const double v = x[k];
+    const double c = std::min(std::max(v, spec.min), spec.max);
+    if (c != v) {
+      largest = std::max(largest, std::fabs(c - v) / std::fabs(c));
+      names += (names.empty() ? "" : ", ") + std::string("eps") + std::to_string(i + 1);
+      x[k] = c;
+    }
+  }
+  return names;
+}
+
+// The dual matrices on the LMI blocks (the radius block's part is dropped: verify's proof
+// accounts for the residual that leaves), and sum_k <Z_k, F_k0> (NaN without dual matrices).
+double import_dual(const Lmi& lmi, const SdpaStructure& s, const ExternalSolution& solution, std::vector<DualBlock>& dual) {
+  if (solution.dual.empty()) return std::numeric_limits<double>::quiet_NaN();
+  dual.resize(lmi.blocks.size());
+  for (std::size_t sb = 0; sb < s.blocks.size() && sb < solution.dual.size(); ++sb) {
+    const SdpaBlock& b = s.blocks[sb];
+    const Eigen::MatrixXd& Y = solution.dual[sb];
+    if (b.lmi_block >= 0) {
+      dual[static_cast<std::size_t>(b.lmi_block)].Z = Y;
+    } else if (!b.radius) {
+      for (std::size_t p = 0; p < b.members.size(); ++p)
+        dual[static_cast<std::size_t>(b.members[p])].Z = Eigen::MatrixXd::Constant(1, 1, Y(p, p));
+    }
+  }
+  double objective = 0.0;
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
+    dual[k].name = lmi.blocks[k].name;
+    objective += (dual[k].Z.array() * lmi.blocks[k].F0.array()).sum();
+  }
+  return objective;
+}
+
+// The claim the imported point and dual support, as status and reason of `res`, and its rule.
+std::string decide_import(SolveResult& res, double t, bool hard_ok, double dual_objective, std::vector<DualBlock>& dual) {
+  if (t < 0.0 && hard_ok) {
+    res.status = SolveStatus::Feasible;
+    res.info.reason = SolveReason::Decided;
+    return "feasible: every relaxed block has lambda_max < 0 at x and every eps bound holds";
+  }
+  if (!std::isnan(dual_objective) && dual_objective > 0.0) {
+    res.status = SolveStatus::Infeasible;
+    res.info.reason = SolveReason::Decided;
+    res.dual = std::move(dual);
+    return "infeasible: x is not strictly feasible and the file's dual gives sum_k <Z_k, F_k0> > 0";
+  }
+  res.status = SolveStatus::Inaccurate;
+  res.info.reason = SolveReason::GapTooWide;
+  return std::string("inaccurate: x is not strictly feasible (") + (hard_ok ? "t >= 0" : "an eps bound fails") + ") and " +
+         (std::isnan(dual_objective) ? "the file has no dual matrices" : "the file's dual gives sum_k <Z_k, F_k0> <= 0") +
+         ": neither claim can be made";
+}
+
+}  // namespace
+
 ImportedCertificate import_certificate(const Problem& problem, const ExternalSolution& solution,
                                        const std::string& file_sha256) {
   const Lmi lmi = build_lmi(problem.lmi);
@@ -314,24 +384,8 @@ ImportedCertificate import_certificate(const Problem& problem, const ExternalSol
                              std::to_string(nx + 1));
   Eigen::VectorXd x = solution.y.head(nx);
   const double t_reported = solution.y[nx];
-  // The hard eps bounds are not relaxed by t, and an interior-point solver meets them only to
-  // its tolerance (CSDP's point of problems/certified.json has eps4 = 1000.00000008 against
-  // max 1000): a free eps outside [min, max] is put on the bound, and every lambda_max below is
-  // computed at that point, which is the one the certificate records and verify checks.
-  double clamped = 0.0;  // largest relative move
-  std::string clamped_names;
-  for (std::size_t i = 0; i < lmi.variables.eps.size(); ++i) {
-    const int k = lmi.variables.eps[i];
-    if (k < 0) continue;
-    const EpsilonSpec& spec = lmi.params.epsilon[i];
-    const double v = x[k];
-    const double c = std::min(std::max(v, spec.min), spec.max);
-    if (c != v) {
-      clamped = std::max(clamped, std::fabs(c - v) / std::fabs(c));
-      clamped_names += (clamped_names.empty() ? "" : ", ") + std::string("eps") + std::to_string(i + 1);
-      x[k] = c;
-    }
-  }
+  double clamped = 0.0;  // largest relative move of a free eps put on its bound
+  const std::string clamped_names = clamp_free_eps(lmi, x, clamped);
 
   SolveResult res;
   res.objective = Objective::Feasibility;
@@ -351,28 +405,8 @@ ImportedCertificate import_certificate(const Problem& problem, const ExternalSol
   }
   res.t = t;
 
-  // The dual matrices on the LMI blocks (the radius block's part is dropped: verify's proof
-  // accounts for the residual that leaves), and sum_k <Z_k, F_k0>.
-  double dual_objective = std::numeric_limits<double>::quiet_NaN();
   std::vector<DualBlock> dual;
-  if (!solution.dual.empty()) {
-    dual.resize(lmi.blocks.size());
-    for (std::size_t sb = 0; sb < s.blocks.size() && sb < solution.dual.size(); ++sb) {
-      const SdpaBlock& b = s.blocks[sb];
-      const Eigen::MatrixXd& Y = solution.dual[sb];
-      if (b.lmi_block >= 0) {
-        dual[static_cast<std::size_t>(b.lmi_block)].Z = Y;
-      } else if (!b.radius) {
-        for (std::size_t p = 0; p < b.members.size(); ++p)
-          dual[static_cast<std::size_t>(b.members[p])].Z = Eigen::MatrixXd::Constant(1, 1, Y(p, p));
-      }
-    }
-    dual_objective = 0.0;
-    for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
-      dual[k].name = lmi.blocks[k].name;
-      dual_objective += (dual[k].Z.array() * lmi.blocks[k].F0.array()).sum();
-    }
-  }
+  const double dual_objective = import_dual(lmi, s, solution, dual);
 
   std::ostringstream msg;
   msg.precision(6);
@@ -384,23 +418,7 @@ ImportedCertificate import_certificate(const Problem& problem, const ExternalSol
   if (!std::isnan(dual_objective)) msg << ", the file's dual sum_k <Z_k, F_k0> = " << dual_objective;
   if (!solution.note.empty()) msg << "; " << solution.note;
 
-  std::string rule;
-  if (t < 0.0 && hard_ok) {
-    res.status = SolveStatus::Feasible;
-    res.info.reason = SolveReason::Decided;
-    rule = "feasible: every relaxed block has lambda_max < 0 at x and every eps bound holds";
-  } else if (!std::isnan(dual_objective) && dual_objective > 0.0) {
-    res.status = SolveStatus::Infeasible;
-    res.info.reason = SolveReason::Decided;
-    res.dual = dual;
-    rule = "infeasible: x is not strictly feasible and the file's dual gives sum_k <Z_k, F_k0> > 0";
-  } else {
-    res.status = SolveStatus::Inaccurate;
-    res.info.reason = SolveReason::GapTooWide;
-    rule = std::string("inaccurate: x is not strictly feasible (") + (hard_ok ? "t >= 0" : "an eps bound fails") +
-           ") and " + (std::isnan(dual_objective) ? "the file has no dual matrices" : "the file's dual gives sum_k <Z_k, F_k0> <= 0") +
-           ": neither claim can be made";
-  }
+  const std::string rule = decide_import(res, t, hard_ok, dual_objective, dual);
   msg << "; " << rule;
   res.info.engine = "external: " + solution.solver;
   res.info.message = msg.str();

@@ -199,76 +199,64 @@ DefinitenessProof prove_positive_definite(const MatrixXd& A, const MatrixXd& ent
 // entrywise, coefficient_rtol bounds |F_ki,true - F_ki| / |F_ki| entrywise), the same
 // inequality holds for the true data with c0 lowered by sum_k <|Z_k|, F0_error[k]> and each
 // |r_i| raised by coefficient_rtol sum_k <|Z_k|, |F_ki|>.
-DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
-                           const std::vector<MatrixXd>& F0_error, double coefficient_rtol) {
-  DualProof out;
-  const std::size_t nblocks = lmi.blocks.size();
-  if (Z.size() != nblocks) {
-    out.detail = std::to_string(Z.size()) + " dual matrices for " + std::to_string(nblocks) +
-                 " blocks";
-    return out;
-  }
-  if (!F0_error.empty() && F0_error.size() != nblocks) {
-    out.detail = std::to_string(F0_error.size()) + " F0 error bounds for " +
-                 std::to_string(nblocks) + " blocks";
-    return out;
-  }
-  if (!(coefficient_rtol >= 0.0) || !std::isfinite(coefficient_rtol)) {
-    out.detail = "coefficient_rtol must be finite and >= 0";
-    return out;
-  }
+namespace {
 
-  std::size_t nvars = static_cast<std::size_t>(std::max(lmi.variables.count, 0));
+// What is wrong with the shapes or values of a dual point (empty when nothing); `nvars` gets
+// the number of variables the blocks' coefficients reach.
+std::string dual_shape_error(const Lmi& lmi, const std::vector<MatrixXd>& Z, const std::vector<MatrixXd>& F0_error,
+                             double coefficient_rtol, std::size_t& nvars) {
+  const std::size_t nblocks = lmi.blocks.size();
+  if (Z.size() != nblocks)
+    return std::to_string(Z.size()) + " dual matrices for " + std::to_string(nblocks) + " blocks";
+  if (!F0_error.empty() && F0_error.size() != nblocks)
+    return std::to_string(F0_error.size()) + " F0 error bounds for " + std::to_string(nblocks) + " blocks";
+  if (!(coefficient_rtol >= 0.0) || !std::isfinite(coefficient_rtol)) return "coefficient_rtol must be finite and >= 0";
+  nvars = static_cast<std::size_t>(std::max(lmi.variables.count, 0));
   for (std::size_t k = 0; k < nblocks; ++k) {
     const AffineBlock& blk = lmi.blocks[k];
     const MatrixXd& Zk = Z[k];
     const std::string where = "block " + std::to_string(k) + " (" + blk.name + ")";
     const Index sz = blk.size;
-    if (Zk.rows() != sz || Zk.cols() != sz || blk.F0.rows() != sz || blk.F0.cols() != sz) {
-      out.detail = where + ": Z is " + std::to_string(Zk.rows()) + "x" +
-                   std::to_string(Zk.cols()) + ", block size " + std::to_string(sz);
-      return out;
-    }
-    if (!Zk.allFinite() || !blk.F0.allFinite()) {
-      out.detail = where + ": non-finite entry in Z or F0";
-      return out;
-    }
-    if (!F0_error.empty() &&
-        (F0_error[k].rows() != sz || F0_error[k].cols() != sz || !F0_error[k].allFinite() ||
-         (F0_error[k].array() < 0.0).any())) {
-      out.detail = where + ": F0 error bound is not a finite nonnegative " + std::to_string(sz) +
-                   "x" + std::to_string(sz) + " matrix";
-      return out;
-    }
+    if (Zk.rows() != sz || Zk.cols() != sz || blk.F0.rows() != sz || blk.F0.cols() != sz)
+      return where + ": Z is " + std::to_string(Zk.rows()) + "x" + std::to_string(Zk.cols()) + ", block size " +
+             std::to_string(sz);
+    if (!Zk.allFinite() || !blk.F0.allFinite()) return where + ": non-finite entry in Z or F0";
+    if (!F0_error.empty() && (F0_error[k].rows() != sz || F0_error[k].cols() != sz || !F0_error[k].allFinite() ||
+                              (F0_error[k].array() < 0.0).any()))
+      return where + ": F0 error bound is not a finite nonnegative " + std::to_string(sz) + "x" + std::to_string(sz) +
+             " matrix";
     for (const auto& Fi : blk.F)
       for (const SymEntry& e : Fi)
-        if (e.row < 0 || e.row >= sz || e.col < 0 || e.col >= sz || !std::isfinite(e.value)) {
-          out.detail = where + ": coefficient entry out of range or non-finite";
-          return out;
-        }
+        if (e.row < 0 || e.row >= sz || e.col < 0 || e.col >= sz || !std::isfinite(e.value))
+          return where + ": coefficient entry out of range or non-finite";
     nvars = std::max(nvars, blk.F.size());
   }
+  return "";
+}
 
-  // Z_k >= 0: exactly zero, or proven positive definite (Z holds exact doubles: no entry
-  // error). A semidefinite but singular Z_k is not provable this way; the dual generator must
-  // hand over a definite one (mu S^-1 at a central point is).
-  std::string psd_failure;
-  for (std::size_t k = 0; k < nblocks && psd_failure.empty(); ++k) {
+// Z_k >= 0: exactly zero, or proven positive definite (Z holds exact doubles: no entry
+// error). A semidefinite but singular Z_k is not provable this way; the dual generator must
+// hand over a definite one (mu S^-1 at a central point is). Empty when every Z_k is.
+std::string dual_psd_failure(const Lmi& lmi, const std::vector<MatrixXd>& Z) {
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     const MatrixXd& Zk = Z[k];
     const std::string where = "block " + std::to_string(k) + " (" + lmi.blocks[k].name + ")";
-    if (Zk != Zk.transpose()) {
-      psd_failure = where + ": Z is not exactly symmetric";
-    } else if (!Zk.isZero(0.0)) {
+    if (Zk != Zk.transpose()) return where + ": Z is not exactly symmetric";
+    if (!Zk.isZero(0.0)) {
       const DefinitenessProof p = prove_positive_definite(Zk, MatrixXd::Zero(Zk.rows(), Zk.cols()));
-      if (!p.proven) psd_failure = where + ": Z not proven positive semidefinite: " + p.detail;
+      if (!p.proven) return where + ": Z not proven positive semidefinite: " + p.detail;
     }
   }
+  return "";
+}
 
-  // c0 = sum_k <Z_k, F_k0> - sum_k <|Z_k|, F0_error[k]>, rounded down; and the trace of the
-  // relaxed blocks' Z_k, rounded up.
+// c0 = sum_k <Z_k, F_k0> - sum_k <|Z_k|, F0_error[k]>, rounded down; and the trace of the
+// relaxed blocks' Z_k, rounded up (into out.relaxed_trace_upper).
+double objective_lower_bound(const Lmi& lmi, const std::vector<MatrixXd>& Z, const std::vector<MatrixXd>& F0_error,
+                             DualProof& out) {
   double c0 = 0.0;
   double trace = 0.0;
-  for (std::size_t k = 0; k < nblocks; ++k) {
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     const MatrixXd& F0 = lmi.blocks[k].F0;
     for (Index j = 0; j < F0.cols(); ++j)
       for (Index i = 0; i < F0.rows(); ++i) {
@@ -279,15 +267,19 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
       for (Index i = 0; i < F0.rows(); ++i) trace = add_up(trace, Z[k](i, i));
   }
   out.relaxed_trace_upper = trace;
+  return c0;
+}
 
-  // r_i = sum_k <Z_k, F_ki> enclosed in [lo, hi]; |r_i| <= max(|lo|, |hi|) (+ the coefficient
-  // slack). Both norms of r are bounded: |r|_2 for the radius (the claim is about |x|_2, and
-  // Cauchy-Schwarz is the tight bound there), |r|_1 for the report.
+// r_i = sum_k <Z_k, F_ki> enclosed in [lo, hi]; |r_i| <= max(|lo|, |hi|) (+ the coefficient
+// slack). Both norms of r are bounded: |r|_2 for the radius (the claim is about |x|_2, and
+// Cauchy-Schwarz is the tight bound there), |r|_1 for the report.
+void residual_upper_bounds(const Lmi& lmi, const std::vector<MatrixXd>& Z, double coefficient_rtol, std::size_t nvars,
+                           DualProof& out) {
   double residual = 0.0;
   double residual_squares = 0.0;
   for (std::size_t i = 0; i < nvars; ++i) {
     double lo = 0.0, hi = 0.0, slack = 0.0;
-    for (std::size_t k = 0; k < nblocks; ++k) {
+    for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
       const AffineBlock& blk = lmi.blocks[k];
       if (i >= blk.F.size()) continue;
       for (const SymEntry& e : blk.F[i]) {
@@ -301,11 +293,23 @@ DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
     residual = add_up(residual, r_i);
     residual_squares = add_up(residual_squares, mul_up(r_i, r_i));
   }
-  const double residual_l2 = sqrt_up(residual_squares);
-
-  out.objective_lower = c0;
   out.residual_l1_upper = residual;
-  out.residual_l2_upper = residual_l2;
+  out.residual_l2_upper = sqrt_up(residual_squares);
+}
+
+}  // namespace
+
+DualProof prove_infeasible(const Lmi& lmi, const std::vector<MatrixXd>& Z,
+                           const std::vector<MatrixXd>& F0_error, double coefficient_rtol) {
+  DualProof out;
+  std::size_t nvars = 0;
+  out.detail = dual_shape_error(lmi, Z, F0_error, coefficient_rtol, nvars);
+  if (!out.detail.empty()) return out;
+  const std::string psd_failure = dual_psd_failure(lmi, Z);
+  const double c0 = objective_lower_bound(lmi, Z, F0_error, out);
+  residual_upper_bounds(lmi, Z, coefficient_rtol, nvars, out);
+  const double residual_l2 = out.residual_l2_upper;
+  out.objective_lower = c0;
   if (!psd_failure.empty()) {
     out.detail = psd_failure;
     return out;
