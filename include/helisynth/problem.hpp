@@ -11,6 +11,10 @@
 
 namespace helisynth {
 
+/// pi/2, to double precision: the plant's domain is |theta| < pi/2 (H(Omega) of eq. (1) is
+/// undefined there) and an attitude box lies in (0, pi/2).
+inline constexpr double kHalfPi = 1.57079632679489661923;
+
 /// Plant parameters of eq. (1): mass m [kg], gravity g [m/s^2], J = diag(inertia) [kg m^2].
 struct Airframe {
   double mass = 0.0;

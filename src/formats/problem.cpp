@@ -40,7 +40,6 @@ constexpr int kHelicopterChannels = 4;
 constexpr std::int64_t kMaxChannels = 32;
 // A longer simulation is almost certainly a typo in horizon or step, and would look like a hang.
 constexpr double kMaxSimulationSteps = 1e8;
-constexpr double kHalfPi = 1.57079632679489661923;
 
 using detail::approx_text;
 using detail::child;

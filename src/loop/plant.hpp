@@ -14,8 +14,6 @@ using Vec4 = Eigen::Vector4d;
 using Mat4 = Eigen::Matrix4d;
 using PlantState = Eigen::Matrix<double, 8, 1>;  // h, phi, theta, psi, v, p, q, r
 
-constexpr double kHalfPi = 1.57079632679489661923;
-
 /// w x (J w), the rigid-body term of (1) and of f2 in (5).
 inline Vec3 gyroscopic(const Vec3& inertia, const Vec3& w) {
   return w.cross(inertia.cwiseProduct(w));

@@ -87,7 +87,6 @@ Eigen::Matrix3d kinematics_deviation(double phi, double theta) {
 }
 
 AttitudeBound attitude_delta(const Eigen::Vector2d& attitude) {
-  constexpr double kHalfPi = 1.57079632679489661923;
   for (int i = 0; i < 2; ++i) {
     if (!(std::isfinite(attitude(i)) && attitude(i) > 0.0 && attitude(i) < kHalfPi)) {
       throw InputError("/lmi/lipschitz/attitude/" + std::to_string(i),

@@ -10,13 +10,12 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"
 #include "helisynth/synthesise.hpp"
+#include "studies/feasibility_probe.hpp"
 
 namespace helisynth {
 namespace {
 
 using nlohmann::json;
-
-constexpr double kHalfPi = 1.57079632679489661923;
 
 struct Probe {
   bool feasible = false;
@@ -26,12 +25,8 @@ struct Probe {
 Probe probe(const json& doc, const std::string& key, double scale, const ScaleSearchSettings& settings) {
   json scaled = doc;
   scale_key(scaled, key, scale);
-  SynthesisOptions options;
-  options.objective = Objective::Feasibility;  // the sign of t* is all the search needs
-  options.solver = settings.solver;
-  options.replay = false;
-  const Synthesis s = synthesise(problem_from_json(scaled), options);
-  return {s.result.status == SolveStatus::Feasible, s.result.t};
+  const FrontierProbe p = detail::feasibility_probe(scaled, scale, settings.solver);
+  return {p.status == SolveStatus::Feasible, p.t};
 }
 
 }  // namespace

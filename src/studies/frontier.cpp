@@ -10,19 +10,12 @@
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"
 #include "helisynth/synthesise.hpp"
+#include "studies/feasibility_probe.hpp"
 
 namespace helisynth {
 namespace {
 
 using nlohmann::json;
-
-bool outside_attitude_domain(const json& doc) {
-  const json::json_pointer at("/lmi/lipschitz/attitude");
-  if (!doc.contains(at) || !doc.at(at).is_array()) return false;
-  for (const json& v : doc.at(at))
-    if (v.is_number() && !(v.get<double>() < 1.57079632679489661923)) return true;
-  return false;
-}
 
 struct Ray {
   const json& doc;
@@ -31,27 +24,8 @@ struct Ray {
   FrontierResult& result;
 
   FrontierProbe probe(double scale) const {
-    const json scaled = scaled_problem(doc, keys, scale);
-    if (outside_attitude_domain(scaled)) {
-      // An attitude box reaching pi/2 has no delta (H(Omega) is unbounded there): nothing of
-      // that shape is certifiable, which the ray counts like an undecided solve.
-      FrontierProbe p{scale, SolveStatus::Inaccurate, std::numeric_limits<double>::infinity(), 0.0};
-      ++result.solves;
-      ++result.inaccurate;
-      result.probes.push_back(p);
-      return p;
-    }
-    const Problem problem = problem_from_json(scaled);
-    SynthesisOptions options;
-    options.objective = Objective::Feasibility;  // the sign of t* is all the frontier needs
-    options.solver = settings.solver;
-    options.replay = false;
-    const Synthesis s = synthesise(problem, options);
-    FrontierProbe p;
-    p.scale = scale;
-    p.status = s.result.status;
-    p.t = s.result.t;
-    p.M2 = s.certificate.lmi_data.M2;
+    // An attitude box reaching pi/2 comes back Inaccurate: the ray counts it like an undecided solve.
+    const FrontierProbe p = detail::feasibility_probe(scaled_problem(doc, keys, scale), scale, settings.solver);
     ++result.solves;
     if (p.status == SolveStatus::Inaccurate) ++result.inaccurate;
     result.probes.push_back(p);
