@@ -28,6 +28,7 @@
 #include "helisynth/export.hpp"
 #include "helisynth/lmi.hpp"
 #include "helisynth/problem.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
@@ -301,7 +302,6 @@ void check_c_header(const std::string& name) {
   // uses nothing of it: both under -std=c99 -Wall -Wextra -Werror -pedantic.
   std::ofstream(path("print.c")) << R"(#include <stdio.h>
 #include "gains.h"
-#include "support/cli.hpp"
 #include "gains.h" /* the include guard */
 static void p(const char* name, double v) { printf("%s %a\n", name, v); }
 static void m(const char* name, const double* a, int n) {
