@@ -49,6 +49,7 @@ struct IntegrationInfo {
 struct ClosedLoopSpec {
   Airframe airframe;  // the nominal airframe: what the controller and the observer use
   // The simulated airframe (eq. (1)): `airframe` with mass and inertia from scenario.plant.
+  // Left default-constructed (mass 0, inertia 0) it means `airframe` itself.
   Airframe plant;
   Disturbance disturbance;  // added to the plant's input (scenario.disturbance)
   std::optional<ActuatorLimits> limits;  // airframe.limits: checked at every step and sample
@@ -121,6 +122,9 @@ struct SimulationSummary {
   std::optional<Eigen::Vector2d> max_attitude_ratio;
   // With airframe.limits (null without): the peak actuator use, above 1 a violation.
   std::optional<ActuatorRatio> max_actuator_ratio;
+  // The run was off nominal (off_nominal(spec)): what it shows is empirical, outside what a
+  // certificate proves. In JSON `"empirical": true`, absent for a nominal run.
+  bool empirical = false;
   double t_end = 0.0;
   long samples = 0;  // points on the scenario.step grid (the CSV rows)
   IntegrationInfo integration;
@@ -142,6 +146,11 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
 /// disturbance acts: the replay is then empirical, outside what a certificate proves (eq. (7)
 /// no longer describes the observer error).
 bool off_nominal(const ClosedLoopSpec& spec);
+/// The same for a problem's scenario (false without one).
+bool off_nominal(const Problem& problem);
+
+/// The one line every report of an off-nominal replay carries (simulate, synth, verify).
+const char* empirical_note();
 
 /// The reference of MODEL.md section 5 at time t with its closed-form derivatives:
 /// xd_i = offset + amplitude sin(frequency t + phase).

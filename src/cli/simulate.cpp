@@ -176,6 +176,12 @@ void print_human(std::ostream& os, const SimulationSummary& s, const SimulationS
     os << "  max |w|/rate box (p, q, r) over x2, x2hat (" << s.max_rate_ratio(0) << ", "
        << s.max_rate_ratio(1) << ", " << s.max_rate_ratio(2) << ")\n";
   }
+  if (s.max_actuator_ratio) {
+    const ActuatorRatio& a = *s.max_actuator_ratio;
+    os << "  max actuator use / airframe.limits (thrust, tau_x, tau_y, tau_z) (" << a.thrust << ", "
+       << a.torque(0) << ", " << a.torque(1) << ", " << a.torque(2) << ")\n";
+  }
+  if (s.empirical) os << "  " << empirical_note() << "\n";
   if (s.failure) {
     os << "  failure at t = " << s.failure->time << " s"
        << (s.failure->channel.empty() ? std::string() : ", channel " + s.failure->channel)

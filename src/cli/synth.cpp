@@ -142,10 +142,14 @@ std::string replay_line(const Problem& problem, const SimulationSummary& r) {
                                         : "; x2 and x2hat stayed in the rate box");
     }
   } else {
-    line << (r.failure && r.failure->kind == FailureKind::Domain ? "left the certified domain" : "a constraint failed");
+    line << (!r.failure                                  ? "a constraint failed"
+             : r.failure->kind == FailureKind::Domain   ? "left the certified domain"
+             : r.failure->kind == FailureKind::Actuator ? "an actuator limit was exceeded"
+                                                        : "a constraint failed");
     if (r.failure) line << " at t = " << r.failure->time << " (" << r.failure->channel << "): " << r.failure->reason;
   }
   line << "\n";
+  if (r.empirical) line << "  " << empirical_note() << "\n";
   if (!r.constraints_held) {
     line << "  the LMI is feasible but the replay failed (exit 4): the certificate is written for inspection; "
             "verify will reject it\n";

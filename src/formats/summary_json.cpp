@@ -32,7 +32,7 @@ json to_json(const SimulationSummary& s) {
     actuator = {{"thrust", s.max_actuator_ratio->thrust}, {"torque", s.max_actuator_ratio->torque}};
   }
   const IntegrationInfo& in = s.integration;
-  return {{"constraints_held", s.constraints_held},
+  json out = {{"constraints_held", s.constraints_held},
           {"max_e1_ratio", s.max_e1_ratio},
           {"max_e2_ratio", s.max_e2_ratio},
           {"max_abs_u", s.max_abs_u},
@@ -53,6 +53,9 @@ json to_json(const SimulationSummary& s) {
             {"rejected_steps", in.rejected_steps},
             {"max_error_estimate", in.max_error_estimate}}},
           {"failure", failure}};
+  // Written only off nominal, so that a nominal replay (a certificate's) reads as before.
+  if (s.empirical) out["empirical"] = true;
+  return out;
 }
 
 SimulationSummary summary_from_json(const json& j) {
@@ -78,6 +81,7 @@ SimulationSummary summary_from_json(const json& j) {
     field(j, "/max_actuator_ratio/torque", ratio.torque, true);
     s.max_actuator_ratio = ratio;
   }
+  field(j, "/empirical", s.empirical);
   field(j, "/t_end", s.t_end);
   field(j, "/samples", s.samples);
   IntegrationInfo& in = s.integration;

@@ -123,7 +123,8 @@ VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law l
   return vc;
 }
 
-ClosedLoop::ClosedLoop(const ClosedLoopSpec& spec, Law law) : spec_(spec), law_(law) {
+ClosedLoop::ClosedLoop(const ClosedLoopSpec& spec, Law law)
+    : spec_(spec), plant_(simulated_plant(spec)), law_(law) {
   kb1sq_ = spec.controller.kb1.cwiseAbs2();
   kb2sq_ = spec.controller.kb2.cwiseAbs2();
 }
@@ -175,8 +176,11 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev) 
   ev.u.tail<3>() = J.cwiseProduct(jbar_u.tail<3>());
   ev.Tm = (ev.u(0) + m * spec_.airframe.gravity) / (tr.cphi * tr.ctheta);
 
-  // The plant's phi, theta are the measured ones (y = x1), so their sines are shared.
-  ev.dsdt.head<8>() = plant_rhs(spec_.airframe, s.head<8>(), tr, ev.Tm, ev.u.tail<3>());
+  // The plant's phi, theta are the measured ones (y = x1), so their sines are shared. The
+  // plant is the simulated airframe (scenario.plant) under the scenario's disturbance; the
+  // controller above used the nominal one.
+  ev.dsdt.head<8>() =
+      plant_rhs(plant_, s.head<8>(), tr, ev.Tm, ev.u.tail<3>(), spec_.disturbance);
   ev.dsdt.segment<4>(8) = F * x2hat + spec_.L1 * x1til;           // (6), first row
   ev.dsdt.segment<4>(12) = f2hat + jbar_u + spec_.L2 * x1til;     // (6), second row
 }

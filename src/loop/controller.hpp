@@ -8,6 +8,13 @@ namespace helisynth::loop {
 
 using LoopState = Eigen::Matrix<double, 16, 1>;  // plant x (8), x1hat (4), x2hat (4)
 
+/// The airframe the plant integrates: spec.plant, or spec.airframe where spec.plant was left
+/// default-constructed (a spec built by hand rather than by make_closed_loop_spec).
+inline const Airframe& simulated_plant(const ClosedLoopSpec& spec) {
+  const bool unset = spec.plant.mass == 0.0 && spec.plant.inertia.isZero(0.0);
+  return unset ? spec.airframe : spec.plant;
+}
+
 /// The virtual control (12) and its derivatives by hand (the hot path).
 VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law,
                                     const Vec4& x1, const ReferenceSample& ref, const Trig& tr);
@@ -45,6 +52,7 @@ class ClosedLoop {
 
  private:
   const ClosedLoopSpec& spec_;
+  const Airframe& plant_;  // simulated_plant(spec_)
   Law law_;
   Vec4 kb1sq_, kb2sq_;
 };

@@ -14,6 +14,7 @@ const char* const kE1Channel[4] = {"h", "phi", "theta", "psi"};
 const char* const kE2Channel[4] = {"v", "p", "q", "r"};
 const char* const kRate[3] = {"p", "q", "r"};
 const char* const kAttitude[2] = {"phi", "theta"};
+const char* const kTorque[3] = {"tau_x", "tau_y", "tau_z"};
 // The edge of the plant's domain, cos(phi) cos(theta) > 0: the thrust needed there is 1e6
 // times the hover thrust.
 constexpr double kMinTilt = 1e-6;
@@ -23,6 +24,35 @@ std::string fmt(double v) { return detail::num6(v); }
 std::string crossed(double value, double bound) {
   const auto [v, b] = detail::distinct(value, bound);
   return v + " > " + b;
+}
+
+// airframe.limits: the commanded thrust Tm in [min, max], |tau_i| <= torque_i. Under either law
+// a violation ends the run: what the actuators cannot deliver, the plant did not receive.
+std::optional<Failure> actuator_failure(double t, const Eval& ev, const ActuatorLimits& limits) {
+  if (ev.Tm > limits.thrust_max) {
+    return Failure{t, "thrust", FailureKind::Actuator,
+                   "Tm = " + crossed(ev.Tm, limits.thrust_max) + " N (airframe.limits.thrust max)"};
+  }
+  if (ev.Tm < limits.thrust_min) {
+    const auto [v, b] = detail::distinct(ev.Tm, limits.thrust_min);
+    return Failure{t, "thrust", FailureKind::Actuator, "Tm = " + v + " < " + b + " N (airframe.limits.thrust min)"};
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double tau = std::abs(ev.u(1 + i));
+    if (tau > limits.torque(i)) {
+      return Failure{t, kTorque[i], FailureKind::Actuator,
+                     std::string("|") + kTorque[i] + "| = " + crossed(tau, limits.torque(i)) +
+                         " N m (airframe.limits.torque)"};
+    }
+  }
+  return std::nullopt;
+}
+
+// Thrust: |Tm - c| / h with c, h the centre and half-width of [min, max]; torque: |tau_i| / limit.
+ActuatorRatio actuator_ratio(const Eval& ev, const ActuatorLimits& limits) {
+  const double c = 0.5 * (limits.thrust_min + limits.thrust_max);
+  const double h = 0.5 * (limits.thrust_max - limits.thrust_min);
+  return ActuatorRatio{std::abs(ev.Tm - c) / h, ev.u.tail<3>().cwiseAbs().cwiseQuotient(limits.torque)};
 }
 
 }  // namespace
@@ -98,6 +128,7 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
       }
     }
   }
+  if (spec.limits) return actuator_failure(t, ev, *spec.limits);
   return std::nullopt;
 }
 
@@ -141,6 +172,13 @@ void Monitor::record(double t, const LoopState& s, const Eval& ev) {
         summary_.max_e2_ratio.cwiseMax(ev.e2.cwiseAbs().cwiseQuotient(spec.controller.kb2));
   }
   if (ev.u.allFinite()) summary_.max_abs_u = summary_.max_abs_u.cwiseMax(ev.u.cwiseAbs());
+  if (spec.limits && ev.u.allFinite() && std::isfinite(ev.Tm)) {
+    const ActuatorRatio r = actuator_ratio(ev, *spec.limits);
+    ActuatorRatio& peak = summary_.max_actuator_ratio ? *summary_.max_actuator_ratio
+                                                      : summary_.max_actuator_ratio.emplace();
+    peak.thrust = std::max(peak.thrust, r.thrust);
+    peak.torque = peak.torque.cwiseMax(r.torque);
+  }
   if (spec.rate_box) {
     const Vec3 w = s.segment<3>(5).cwiseAbs().cwiseMax(s.segment<3>(13).cwiseAbs());
     summary_.max_rate_ratio = summary_.max_rate_ratio.cwiseMax(w.cwiseQuotient(*spec.rate_box));

@@ -63,8 +63,9 @@ struct Trig {
         ctheta(std::cos(x1(2))), F(f1_of(sphi, cphi, stheta, ctheta)) {}
 };
 
-/// Plant (1) in its 8-state form, with the angles' trigonometry already evaluated.
+/// Plant (1) in its 8-state form, with the angles' trigonometry already evaluated; the
+/// disturbance force adds to cos(phi) cos(theta) Tm - m g, its torque to tau.
 PlantState plant_rhs(const Airframe& airframe, const PlantState& x, const Trig& tr, double Tm,
-                     const Vec3& tau);
+                     const Vec3& tau, const Disturbance& disturbance = {});
 
 }  // namespace helisynth::loop

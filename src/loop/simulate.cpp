@@ -35,6 +35,15 @@ void require_positive(double v, const std::string& path) {
   }
 }
 
+void require_limits(const ActuatorLimits& limits) {
+  if (!(std::isfinite(limits.thrust_min) && std::isfinite(limits.thrust_max) &&
+        limits.thrust_min < limits.thrust_max)) {
+    throw InputError("/airframe/limits/thrust", "must be finite with min < max, got [" +
+                                                    fmt(limits.thrust_min) + ", " + fmt(limits.thrust_max) + "]");
+  }
+  for (int i = 0; i < 3; ++i) require_positive(limits.torque(i), "/airframe/limits/torque/" + std::to_string(i));
+}
+
 void require_tolerance(double v, const char* name) {
   if (!(std::isfinite(v) && v > 0.0 && v < 1.0)) {
     throw InputError("", std::string("--") + name + " must be a number in (0, 1), got " + fmt(v));
@@ -97,16 +106,9 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
   ClosedLoopSpec spec;
   spec.airframe = problem.airframe;
   spec.plant = problem.airframe;
-  if (sc.plant) {
-    require_positive(sc.plant->mass, "/scenario/plant/mass");
-    for (int i = 0; i < 3; ++i) {
-      require_positive(sc.plant->inertia(i), "/scenario/plant/inertia/" + std::to_string(i));
-    }
+  if (sc.plant) {  // checked by simulate()
     spec.plant.mass = sc.plant->mass;
     spec.plant.inertia = sc.plant->inertia;
-  }
-  if (!(std::isfinite(sc.disturbance.force) && sc.disturbance.torque.allFinite())) {
-    throw InputError("/scenario/disturbance", "must be finite");
   }
   spec.disturbance = sc.disturbance;
   spec.limits = problem.airframe.limits;
@@ -124,9 +126,23 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
 }
 
 bool off_nominal(const ClosedLoopSpec& spec) {
-  return spec.plant.mass != spec.airframe.mass || spec.plant.inertia != spec.airframe.inertia ||
-         spec.plant.gravity != spec.airframe.gravity || spec.disturbance.force != 0.0 ||
+  const Airframe& plant = loop::simulated_plant(spec);
+  return plant.mass != spec.airframe.mass || plant.inertia != spec.airframe.inertia ||
+         plant.gravity != spec.airframe.gravity || spec.disturbance.force != 0.0 ||
          !spec.disturbance.torque.isZero(0.0);
+}
+
+bool off_nominal(const Problem& problem) {
+  if (!problem.scenario) return false;
+  const Scenario& sc = *problem.scenario;
+  const bool other_plant = sc.plant && (sc.plant->mass != problem.airframe.mass ||
+                                        sc.plant->inertia != problem.airframe.inertia);
+  return other_plant || sc.disturbance.force != 0.0 || !sc.disturbance.torque.isZero(0.0);
+}
+
+const char* empirical_note() {
+  return "off nominal (scenario.plant differs from airframe, or scenario.disturbance is non-zero): "
+         "this replay is empirical, outside what the certificate proves";
 }
 
 SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings& settings,
@@ -140,7 +156,16 @@ SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings&
     throw InputError("", "--step must be a finite number > 0, got " + fmt(settings.step));
   }
   if (settings.max_steps < 1) throw InputError("", "--max-steps must be at least 1");
+  const Airframe& plant = loop::simulated_plant(spec);
+  require_positive(plant.mass, "/scenario/plant/mass");
+  for (int i = 0; i < 3; ++i) require_positive(plant.inertia(i), "/scenario/plant/inertia/" + std::to_string(i));
+  if (!(std::isfinite(spec.disturbance.force) && spec.disturbance.torque.allFinite())) {
+    throw InputError("/scenario/disturbance", "must be finite");
+  }
+  if (spec.limits) require_limits(*spec.limits);
   SimulationSummary summary;
+  summary.empirical = off_nominal(spec);
+  if (spec.limits) summary.max_actuator_ratio = ActuatorRatio{};
   const loop::ClosedLoop cl(spec, settings.law);
   loop::Monitor monitor(cl, summary);
   loop::SampleSink sink;

@@ -923,7 +923,7 @@ bool check_lmi_data(const Certificate& cert, const LmiParams& params, Checks& ou
 }
 
 // What a valid certificate of this form proves, in one line (and no more than that).
-void note_claim(const Certificate& cert, const LmiParams& params, Checks& out) {
+void note_claim(const Certificate& cert, const LmiParams& params, bool off_nominal_replay, Checks& out) {
   if (cert.status != SolveStatus::Feasible) return;
   const std::string decay = params.decay_rate > 0.0 ? " with decay rate alpha = " + num(params.decay_rate) +
                                                           " (V3' <= -2 alpha V3)" : "";
@@ -940,6 +940,9 @@ void note_claim(const Certificate& cert, const LmiParams& params, Checks& out) {
     claim = "sound form with typed-in data: the observer-error bound of Theorem 1" + decay + " holds where "
             "|F|^2 <= M1 |x1til|^2 + M2 |x2til|^2 and |H(Omega) - I|_2 <= delta; the tool did not derive "
             "M1, M2, delta, so that domain is not stated";
+  }
+  if (off_nominal_replay) {
+    claim += "; the embedded scenario is off nominal, so its replay is empirical: the proof does not cover it";
   }
   out.add("claim", true, claim);
 }
@@ -1005,14 +1008,19 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
       "max |e1|/kb1 = " + vec_text(e1) + ", max |e2|/kb2 = " + vec_text(e2) +
       ", max |F|^2/(M1|x1til|^2 + M2|x2til|^2) = " + num(s.max_lipschitz_ratio) +
       (s.max_lipschitz_ratio > 1.0 ? " (> 1: the LMI's Lipschitz-type bound did not hold along this run)" : "") +
-      domain_text(problem.lmi, s);
+      domain_text(problem.lmi, s) +
+      (s.max_actuator_ratio ? ", max actuator use / limits (thrust, tau) = " +
+                                  vec_text({s.max_actuator_ratio->thrust, s.max_actuator_ratio->torque(0),
+                                            s.max_actuator_ratio->torque(1), s.max_actuator_ratio->torque(2)})
+                            : std::string());
   std::string bad;
   if (!decided(s)) {
     bad = "the replay gives no verdict: " + s.failure->reason;
   } else if (!s.constraints_held) {
-    bad = s.failure && s.failure->kind == FailureKind::Domain
-              ? "the closed loop with the certified gains leaves the certified domain"
-              : "the closed loop with the certified gains violates a constraint";
+    bad = !s.failure                                  ? "the closed loop with the certified gains violates a constraint"
+          : s.failure->kind == FailureKind::Domain   ? "the closed loop with the certified gains leaves the certified domain"
+          : s.failure->kind == FailureKind::Actuator ? "the closed loop with the certified gains exceeds an actuator limit"
+                                                     : "the closed loop with the certified gains violates a constraint";
     if (s.failure) {
       bad += " at t = " + num(s.failure->time) +
              (s.failure->channel.empty() ? "" : " (" + s.failure->channel + ")") + ": " +
@@ -1022,10 +1030,12 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
   const std::string why = !unusable.empty() ? unusable
                           : replay_difference(recorded_json, replayed_as_recorded(cert, recorded_json, s), "/replay");
   if (!why.empty()) bad += (bad.empty() ? "" : "; ") + why;
+  const std::string empirical = s.empirical ? std::string(empirical_note()) + "; " : "";
   out.add("replay", bad.empty(),
-          (bad.empty() ? std::string("every constraint held, every recorded field agrees with "
-                                     "the replay; ")
-                       : bad + "; ") +
+          empirical +
+              (bad.empty() ? std::string("every constraint held, every recorded field agrees with "
+                                         "the replay; ")
+                           : bad + "; ") +
               ratios);
 }
 
@@ -1093,7 +1103,7 @@ Verdict verify_certificate(const nlohmann::json& certificate, const VerifyOption
       }
     }
     note_unproven(cert, params, out);
-    note_claim(cert, params, out);
+    note_claim(cert, params, off_nominal(*problem), out);
   }
 
   v.checks = out.take();
