@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -225,9 +226,15 @@ TEST(PlantLimits, OffNominalCertificateSaysItsReplayIsEmpirical) {
   const json cert = to_json(s.certificate);
   EXPECT_EQ(cert.at("replay").at("empirical"), true);
   const Verdict v = verify_certificate(cert, VerifyOptions{});
-  for (const Check& c : v.checks) {
-    if (c.name == "claim") EXPECT_NE(c.detail.find("the proof does not cover it"), std::string::npos) << c.detail;
-    if (c.name == "replay") EXPECT_NE(c.detail.find("empirical"), std::string::npos) << c.detail;
+  std::map<std::string, std::string> detail;
+  for (const Check& c : v.checks) detail[c.name] = c.detail;
+  EXPECT_NE(detail["claim"].find("the proof does not cover it"), std::string::npos) << detail["claim"];
+  EXPECT_NE(detail["replay"].find("empirical"), std::string::npos) << detail["replay"];
+  // The nominal certificate claims no such thing.
+  const json doc_nominal = read_json_file(source_path("problems/near-hover.json"));
+  for (const Check& c : verify_certificate(to_json(synthesise(problem_from_json(doc_nominal)).certificate),
+                                           VerifyOptions{}).checks) {
+    EXPECT_EQ(c.detail.find("empirical"), std::string::npos) << c.name << ": " << c.detail;
   }
   // The replay comparison includes the new fields: an edited one is caught.
   json edited = cert;

@@ -134,7 +134,7 @@ VirtualControl ClosedLoop::alpha(const Vec4& x1, const ReferenceSample& ref, con
                               tr);
 }
 
-void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev) const {
+void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, bool derivative) const {
   const Vec4 x1 = s.segment<4>(0);
   const Vec4 x1hat = s.segment<4>(8);
   const Vec4 x2hat = s.segment<4>(12);
@@ -174,7 +174,9 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev) 
   // u = Jbar^-1 (...), Jbar = blockdiag(1/m, J^-1); Tm from u1 of eq. (5).
   ev.u(0) = m * jbar_u(0);
   ev.u.tail<3>() = J.cwiseProduct(jbar_u.tail<3>());
-  ev.Tm = (ev.u(0) + m * spec_.airframe.gravity) / (tr.cphi * tr.ctheta);
+  ev.tilt = tr.cphi * tr.ctheta;
+  ev.Tm = (ev.u(0) + m * spec_.airframe.gravity) / ev.tilt;
+  if (!derivative) return;
 
   // The plant's phi, theta are the measured ones (y = x1), so their sines are shared. The
   // plant is the simulated airframe (scenario.plant) under the scenario's disturbance; the

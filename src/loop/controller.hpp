@@ -22,6 +22,22 @@ VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law
 VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law law,
                                   const Vec4& x1, const ReferenceSample& ref);
 
+/// One channel of reference_at: xd_i, xd_i', xd_i'' at time t into entry i of `r`.
+void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r);
+
+/// reference_at(scenario, t), with the channels of frequency 0 evaluated once: their argument
+/// 0 t + phase is the same double for every t >= 0, so their values are those at t = 0 bit for bit.
+class Reference {
+ public:
+  explicit Reference(const Scenario& scenario);
+  void at(double t, ReferenceSample& r) const;
+
+ private:
+  const Scenario& scenario_;
+  ReferenceSample constant_;
+  bool varies_[4];
+};
+
 /// One evaluation of the closed loop at (t, s): what the controller computes and the time
 /// derivative of the 16-state ODE.
 struct Eval {
@@ -29,6 +45,7 @@ struct Eval {
   Vec4 e1, e2;
   Vec4 u;  // (u1, tau_x, tau_y, tau_z)
   double Tm = 0.0;
+  double tilt = 1.0;  // cos(phi) cos(theta) of the measured x1, for the monitor's domain check
   LoopState dsdt;
 };
 
@@ -42,7 +59,9 @@ class ClosedLoop {
   void eval(double t, const LoopState& s, Eval& ev) const {
     eval(reference_at(spec_.scenario, t), s, ev);
   }
-  void eval(const ReferenceSample& ref, const LoopState& s, Eval& ev) const;
+  /// Without `derivative` ev.dsdt is left as it was: a check or a sample needs the controller's
+  /// output, not the ODE's right-hand side.
+  void eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, bool derivative = true) const;
 
   /// The start of the run: plant x(0) and the observer start of the scenario.
   LoopState initial_state() const;

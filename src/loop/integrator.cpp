@@ -66,34 +66,52 @@ class RecordingErrorChecker {
   ErrorRecord* record_;
 };
 
-// The system as Odeint sees it. It keeps the last evaluation, so that the check at the end of
-// an accepted step reuses the FSAL stage evaluated at exactly that point.
+// The system as Odeint sees it. It keeps two evaluations: the last one Odeint asked for (at
+// the end of an accepted dopri5 step that is the FSAL stage, evaluated at exactly the point the
+// step-end check needs) and the last one the checks asked for (samples, bisection), so that
+// checking the samples inside a step does not evict the step end. The reference xd(t) is kept
+// for the last time asked: dopri5's last two stages share their time.
 class System {
  public:
-  explicit System(const ClosedLoop& loop) : loop_(loop) {}
+  explicit System(const ClosedLoop& loop) : loop_(loop), reference_(loop.spec().scenario) {}
   void operator()(const LoopState& s, LoopState& dsdt, double t) {
-    loop_.eval(t, s, last_);
-    last_t_ = t;
-    last_s_ = s;
-    has_last_ = true;
-    dsdt = last_.dsdt;
+    evaluate(t, s, stage_, true);
+    dsdt = stage_.ev.dsdt;
   }
+  /// The evaluation at (t, s) for the checks and samples: without its dsdt (which they do not
+  /// read) unless it is Odeint's own.
   const Eval& at(double t, const LoopState& s) {
-    if (!(has_last_ && last_t_ == t && last_s_ == s)) {
-      loop_.eval(t, s, last_);
-      last_t_ = t;
-      last_s_ = s;
-      has_last_ = true;
-    }
-    return last_;
+    if (stage_.holds(t, s)) return stage_.ev;
+    if (!point_.holds(t, s)) evaluate(t, s, point_, false);
+    return point_.ev;
   }
 
  private:
+  struct Slot {
+    Eval ev;
+    double t = 0.0;
+    LoopState s;
+    bool valid = false;
+    bool holds(double t_, const LoopState& s_) const { return valid && t == t_ && s == s_; }
+  };
+  void evaluate(double t, const LoopState& s, Slot& slot, bool derivative) {
+    if (!(has_ref_ && ref_t_ == t)) {
+      reference_.at(t, ref_);
+      ref_t_ = t;
+      has_ref_ = true;
+    }
+    loop_.eval(ref_, s, slot.ev, derivative);
+    slot.t = t;
+    slot.s = s;
+    slot.valid = true;
+  }
+
   const ClosedLoop& loop_;
-  Eval last_;
-  double last_t_ = 0.0;
-  LoopState last_s_;
-  bool has_last_ = false;
+  const Reference reference_;
+  Slot stage_, point_;
+  ReferenceSample ref_;
+  double ref_t_ = 0.0;
+  bool has_ref_ = false;
 };
 
 // Sample times k * step, k = 0, 1, ..., and the horizon itself.
@@ -122,7 +140,8 @@ template <class StateAt>
 bool check_located(Monitor& monitor, System& system, double t_ok, double t, const LoopState& s,
                    const StateAt& state_at) {
   const Eval& ev = system.at(t, s);
-  if (!monitor.inspect(t, s, ev, false)) return monitor.check(t, s, ev, false);
+  const std::optional<Failure> issue = monitor.inspect(t, s, ev, false);
+  if (!issue) return monitor.check(t, s, ev, issue);
   double lo = t_ok, hi = t;
   LoopState x;
   for (int i = 0; i < 60 && hi - lo > 1e-12 * std::max(1.0, hi); ++i) {
@@ -178,7 +197,9 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
   // First trial step (Hairer, Norsett & Wanner I.II.4 in its simplest form): the controller
   // corrects it within a few rejections.
   const LoopState scale0 = (s0.cwiseAbs() * settings.rtol).array() + settings.atol;
-  const double f0 = ev0.dsdt.cwiseAbs().cwiseQuotient(scale0).maxCoeff();
+  LoopState dsdt0;
+  system(s0, dsdt0, 0.0);
+  const double f0 = dsdt0.cwiseAbs().cwiseQuotient(scale0).maxCoeff();
   double dt0 = std::isfinite(f0) && f0 > 0 ? std::min(0.01 / f0, t_end) : std::min(1e-6, t_end);
   dense.initialize(s0, 0.0, std::max(dt0, 1e-12));
 

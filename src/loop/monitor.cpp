@@ -73,7 +73,7 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
     return Failure{t, "theta", FailureKind::Plant,
                    "|theta| = " + fmt(std::abs(theta)) + " >= pi/2 (H(Omega) undefined)"};
   }
-  const double tilt = std::cos(phi) * std::cos(theta);
+  const double tilt = ev.tilt;  // cos(phi) cos(theta), computed once by the evaluation
   if (!(tilt > kMinTilt)) {
     // Tm = (u1 + m g) / (cos(phi) cos(theta)): as the tilt factor goes to 0 the solution runs
     // into a singularity that an error-controlled integrator approaches but never crosses.
@@ -133,7 +133,10 @@ std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval
 }
 
 bool Monitor::check(double t, const LoopState& s, const Eval& ev, bool initial) {
-  const std::optional<Failure> issue = inspect(t, s, ev, initial);
+  return check(t, s, ev, inspect(t, s, ev, initial));
+}
+
+bool Monitor::check(double t, const LoopState& s, const Eval& ev, const std::optional<Failure>& issue) {
   record(t, s, ev);
   if (!issue) return true;
   const bool bound = issue->kind == FailureKind::Constraint || issue->kind == FailureKind::Assumption;

@@ -18,6 +18,8 @@ class Monitor {
 
   /// Checks and records one point; returns false when the run must stop.
   bool check(double t, const LoopState& s, const Eval& ev, bool initial);
+  /// The same with the point's inspect() result already in hand (it is not recomputed).
+  bool check(double t, const LoopState& s, const Eval& ev, const std::optional<Failure>& issue);
 
   /// Ends the run without a verdict (the integrator gave up).
   void give_up(double t, const std::string& reason);

@@ -55,16 +55,32 @@ void require_tolerance(double v, const char* name) {
 const char* to_string(FailureKind kind) { return enum_name(kind); }
 const char* to_string(Integrator integrator) { return enum_name(integrator); }
 
+namespace loop {
+
+void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r) {
+  const double arg = c.frequency * t + c.phase;
+  const double s = std::sin(arg), co = std::cos(arg);
+  r.xd(i) = c.offset + c.amplitude * s;
+  r.xd_dot(i) = c.amplitude * c.frequency * co;
+  r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
+}
+
+Reference::Reference(const Scenario& scenario) : scenario_(scenario), constant_(reference_at(scenario, 0.0)) {
+  for (std::size_t i = 0; i < 4; ++i) varies_[i] = scenario.reference[i].frequency != 0.0;
+}
+
+void Reference::at(double t, ReferenceSample& r) const {
+  r = constant_;
+  for (int i = 0; i < 4; ++i) {
+    if (varies_[i]) reference_channel(scenario_.reference[static_cast<std::size_t>(i)], t, i, r);
+  }
+}
+
+}  // namespace loop
+
 ReferenceSample reference_at(const Scenario& scenario, double t) {
   ReferenceSample r;
-  for (int i = 0; i < 4; ++i) {
-    const ReferenceChannel& c = scenario.reference[static_cast<std::size_t>(i)];
-    const double arg = c.frequency * t + c.phase;
-    const double s = std::sin(arg), co = std::cos(arg);
-    r.xd(i) = c.offset + c.amplitude * s;
-    r.xd_dot(i) = c.amplitude * c.frequency * co;
-    r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
-  }
+  for (int i = 0; i < 4; ++i) loop::reference_channel(scenario.reference[static_cast<std::size_t>(i)], t, i, r);
   return r;
 }
 
