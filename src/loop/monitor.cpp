@@ -59,7 +59,7 @@ ActuatorRatio actuator_ratio(const Eval& ev, const ActuatorLimits& limits) {
 
 // Order: the plant state, the plant's domain, e1 (which needs only x1 and xd, so an e1 on its
 // bound is named as such rather than as the infinite Theta1 it causes), the observer state,
-// the certified box, what the controller made of it, e2.
+// the certified box, what the controller made of it, e2, the actuator limits.
 std::optional<Failure> Monitor::inspect(double t, const LoopState& s, const Eval& ev,
                                         bool initial) const {
   const bool blf = loop_.law() == Law::Blf;
