@@ -27,8 +27,12 @@ json to_json(const SimulationSummary& s) {
                {"kind", s.failure->kind},
                {"reason", s.failure->reason}};
   }
+  json actuator = nullptr;
+  if (s.max_actuator_ratio) {
+    actuator = {{"thrust", s.max_actuator_ratio->thrust}, {"torque", s.max_actuator_ratio->torque}};
+  }
   const IntegrationInfo& in = s.integration;
-  return {{"constraints_held", s.constraints_held},
+  json out = {{"constraints_held", s.constraints_held},
           {"max_e1_ratio", s.max_e1_ratio},
           {"max_e2_ratio", s.max_e2_ratio},
           {"max_abs_u", s.max_abs_u},
@@ -37,6 +41,7 @@ json to_json(const SimulationSummary& s) {
           {"max_lipschitz_ratio", s.max_lipschitz_ratio},
           {"max_rate_ratio", s.max_rate_ratio},
           {"max_attitude_ratio", s.max_attitude_ratio ? json(*s.max_attitude_ratio) : json(nullptr)},
+          {"max_actuator_ratio", actuator},
           {"t_end", s.t_end},
           {"samples", s.samples},
           {"integration",
@@ -48,6 +53,9 @@ json to_json(const SimulationSummary& s) {
             {"rejected_steps", in.rejected_steps},
             {"max_error_estimate", in.max_error_estimate}}},
           {"failure", failure}};
+  // Written only off nominal, so that a nominal replay (a certificate's) reads as before.
+  if (s.empirical) out["empirical"] = true;
+  return out;
 }
 
 SimulationSummary summary_from_json(const json& j) {
@@ -66,6 +74,14 @@ SimulationSummary summary_from_json(const json& j) {
     field(j, "/max_attitude_ratio", ratio, true);
     s.max_attitude_ratio = ratio;
   }
+  // Absent in replays written before actuator limits existed: read as null.
+  if (const auto a = j.find("max_actuator_ratio"); a != j.end() && !a->is_null()) {
+    ActuatorRatio ratio;
+    field(j, "/max_actuator_ratio/thrust", ratio.thrust, true);
+    field(j, "/max_actuator_ratio/torque", ratio.torque, true);
+    s.max_actuator_ratio = ratio;
+  }
+  field(j, "/empirical", s.empirical);
   field(j, "/t_end", s.t_end);
   field(j, "/samples", s.samples);
   IntegrationInfo& in = s.integration;
