@@ -89,10 +89,16 @@ helisynth_warnings(helisynth_core)
 add_library(helisynth::core ALIAS helisynth_core)
 
 file(GLOB HELISYNTH_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(helisynth ${HELISYNTH_CLI_SOURCES})
+# The command line as objects: the release binary links them statically (cmake/static.cmake),
+# the test of same answers also links them against the shared libraries.
+add_library(helisynth_cli OBJECT ${HELISYNTH_CLI_SOURCES})
+target_link_libraries(helisynth_cli PUBLIC helisynth::core CLI11::CLI11 Threads::Threads)
+target_include_directories(helisynth_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+helisynth_warnings(helisynth_cli)
+add_executable(helisynth $<TARGET_OBJECTS:helisynth_cli>)
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
-target_include_directories(helisynth PRIVATE ${PROJECT_SOURCE_DIR}/src)
-helisynth_warnings(helisynth)
+
+include(${PROJECT_SOURCE_DIR}/cmake/static.cmake)
 
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)

@@ -42,3 +42,24 @@ set_tests_properties(plots PROPERTIES TIMEOUT 600)
 add_test(NAME docs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:helisynth>)
 set_tests_properties(docs PROPERTIES TIMEOUT 600)
+
+# The static release binary and the same command line linked against the shared libraries give
+# the same certificates for problems/*.json, every field but solver.seconds (issue 18 item 1).
+if(TARGET helisynth_dynamic)
+  add_test(NAME static_same_answers
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/static_same_answers.py
+                   $<TARGET_FILE:helisynth> $<TARGET_FILE:helisynth_dynamic>)
+  set_tests_properties(static_same_answers PROPERTIES TIMEOUT 600)
+endif()
+
+# The Debian package (cpack -G DEB into a temporary folder): control fields and Depends, files,
+# the extracted binary's certificates and verify, and docs/GUIDE.md's CI recipes run against it
+# (issue 18). Only for the static release binary, which is what the package ships; label package.
+if(HELISYNTH_STATIC)
+  add_test(NAME package
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_package.py
+                   --cpack ${CMAKE_CPACK_COMMAND} --build ${PROJECT_BINARY_DIR}
+                   --binary $<TARGET_FILE:helisynth> --version ${PROJECT_VERSION}
+                   --static ON --manpage $<IF:$<BOOL:${HELISYNTH_HELP2MAN}>,ON,OFF>)
+  set_tests_properties(package PROPERTIES LABELS package TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()
