@@ -103,6 +103,7 @@ include(${PROJECT_SOURCE_DIR}/cmake/static.cmake)
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/problems)
+include(${PROJECT_SOURCE_DIR}/cmake/package.cmake)
 
 if(BUILD_TESTING)
   enable_testing()
