@@ -99,6 +99,7 @@ add_executable(helisynth $<TARGET_OBJECTS:helisynth_cli>)
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
 
 include(${PROJECT_SOURCE_DIR}/cmake/static.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/pch.cmake)
 
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)
