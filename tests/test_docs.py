@@ -14,7 +14,9 @@ How the documents mark their blocks (docs/GUIDE.md, section "Documentation tests
                    sh-norun block and a listed block that no longer exists are failures).
 - ```json file=F   written to F in the work folder before the blocks after it run (must parse).
 - ```yaml          a CI recipe: parsed as YAML (python3-yaml, when installed) and every shell
-                   command in it (`run:` steps, `script:` items) checked with `bash -n`.
+                   command in it (`run:` steps, `script:` items) checked with `bash -n`
+                   (```yaml ci-recipe blocks are also run by tests/test_package.py against a
+                   package it builds).
 
 Expected output, line by line (leading and trailing blanks ignored, a run of blanks matches any
 run of blanks):
