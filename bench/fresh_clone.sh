@@ -48,7 +48,9 @@ if [ "$with_test" = 1 ]; then
   t2=$(date +%s.%N)
   echo "test.sh after it: $(echo "$t2 - $t1" | bc) s wall ($(grep -E 'tests passed|tests failed' "$work/test.log" | tail -1))"
 fi
-for f in "$work"/tu-run-default.log ${with_test:+"$work/tu.log"}; do
+logs=("$work/tu-run-default.log")
+[ "$with_test" = 1 ] && logs+=("$work/tu.log")
+for f in "${logs[@]}"; do
   [ -s "$f" ] || continue
   echo "== $(basename "$f"): $(wc -l < "$f") compiles/links, CPU $(awk '{s += $1 + $2} END {printf "%.1f", s}' "$f") s; slowest:"
   awk '{printf "%7.1f s  %s\n", $1 + $2, $4}' "$f" | sort -rn | head -25
