@@ -669,7 +669,8 @@ TEST(Summary, JsonHasExactlyTheDocumentedKeys) {
   for (auto it = j.begin(); it != j.end(); ++it) keys.insert(it.key());
   EXPECT_EQ(keys, (std::set<std::string>{"constraints_held", "max_e1_ratio", "max_e2_ratio",
                                          "max_abs_u", "final_abs_e1", "final_abs_x2til",
-                                         "max_lipschitz_ratio", "max_rate_ratio", "max_attitude_ratio", "t_end",
+                                         "max_lipschitz_ratio", "max_rate_ratio", "max_attitude_ratio",
+                                         "max_actuator_ratio", "t_end",
                                          "samples", "integration", "failure"}));
   std::set<std::string> integration;
   for (auto it = j["integration"].begin(); it != j["integration"].end(); ++it) integration.insert(it.key());

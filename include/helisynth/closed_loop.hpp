@@ -47,7 +47,11 @@ struct IntegrationInfo {
 /// Everything the closed loop needs, resolved: gains and eps1, eps2 come from a certificate
 /// (solved values) or from the problem (fixed values and `gains`).
 struct ClosedLoopSpec {
-  Airframe airframe;
+  Airframe airframe;  // the nominal airframe: what the controller and the observer use
+  // The simulated airframe (eq. (1)): `airframe` with mass and inertia from scenario.plant.
+  Airframe plant;
+  Disturbance disturbance;  // added to the plant's input (scenario.disturbance)
+  std::optional<ActuatorLimits> limits;  // airframe.limits: checked at every step and sample
   ControllerParams controller;
   Scenario scenario;
   Eigen::Matrix4d L1 = Eigen::Matrix4d::Zero();
@@ -80,6 +84,7 @@ enum class FailureKind {
   Plant,        // left the plant's domain: |theta| >= pi/2 or cos(phi) cos(theta) <= 0
   NonFinite,    // a state or a controller output is not finite
   Integration,  // the integrator could not deliver the requested accuracy: no verdict
+  Actuator,     // Tm or |tau_i| outside airframe.limits (channel "thrust", "tau_x", "tau_y", "tau_z")
 };
 const char* to_string(FailureKind);
 const char* to_string(Integrator);
@@ -89,6 +94,14 @@ struct Failure {
   std::string channel;  // "h", "phi", "theta", "psi", "v", "p", "q", "r" or ""
   FailureKind kind = FailureKind::Constraint;
   std::string reason;   // e.g. "|e1| = 1 >= kb1 = 1 (Assumption 1)"
+};
+
+/// Peak actuator use relative to airframe.limits: thrust = max_t |Tm - c| / h with
+/// c = (min + max)/2, h = (max - min)/2 (at most 1 iff min <= Tm <= max); torque_i =
+/// max_t |tau_i| / torque_i. Above 1 is a violation.
+struct ActuatorRatio {
+  double thrust = 0.0;
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();
 };
 
 struct SimulationSummary {
@@ -106,6 +119,8 @@ struct SimulationSummary {
   Eigen::Vector3d max_rate_ratio = Eigen::Vector3d::Zero();
   // max_t |phi| / phi_max, |theta| / theta_max of the measured x1, with an attitude box.
   std::optional<Eigen::Vector2d> max_attitude_ratio;
+  // With airframe.limits (null without): the peak actuator use, above 1 a violation.
+  std::optional<ActuatorRatio> max_actuator_ratio;
   double t_end = 0.0;
   long samples = 0;  // points on the scenario.step grid (the CSV rows)
   IntegrationInfo integration;
@@ -122,6 +137,11 @@ SimulationSummary summary_from_json(const nlohmann::json& j);
 /// InputError otherwise) with the given 4x4 gains and the controller's eps1, eps2.
 ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::MatrixXd& L1,
                                      const Eigen::MatrixXd& L2, double eps1, double eps2);
+
+/// True when the simulated plant differs from the nominal airframe (mass, inertia) or a
+/// disturbance acts: the replay is then empirical, outside what a certificate proves (eq. (7)
+/// no longer describes the observer error).
+bool off_nominal(const ClosedLoopSpec& spec);
 
 /// The reference of MODEL.md section 5 at time t with its closed-form derivatives:
 /// xd_i = offset + amplitude sin(frequency t + phase).

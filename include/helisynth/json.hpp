@@ -170,13 +170,14 @@ struct EnumNames<Integrator> {
 
 template <>
 struct EnumNames<FailureKind> {
-  static constexpr std::array<std::pair<FailureKind, const char*>, 6> table{{
+  static constexpr std::array<std::pair<FailureKind, const char*>, 7> table{{
       {FailureKind::Assumption, "assumption"},
       {FailureKind::Constraint, "constraint"},
       {FailureKind::Domain, "domain"},
       {FailureKind::Plant, "plant"},
       {FailureKind::NonFinite, "non-finite"},
       {FailureKind::Integration, "integration"},
+      {FailureKind::Actuator, "actuator"},
   }};
 };
 

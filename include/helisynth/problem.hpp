@@ -11,11 +11,20 @@
 
 namespace helisynth {
 
+/// airframe.limits: what the actuators can deliver. Every replay checks the physical thrust
+/// thrust_min <= Tm <= thrust_max [N] and |tau_i| <= torque_i [N m] (kind "actuator").
+struct ActuatorLimits {
+  double thrust_min = 0.0;
+  double thrust_max = 0.0;
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+};
+
 /// Plant parameters of eq. (1): mass m [kg], gravity g [m/s^2], J = diag(inertia) [kg m^2].
 struct Airframe {
   double mass = 0.0;
   double gravity = 9.81;
   Eigen::Vector3d inertia = Eigen::Vector3d::Zero();
+  std::optional<ActuatorLimits> limits;
 };
 
 /// One LMI multiplier eps_i (i = 1..8): a fixed number, or a decision variable with hard
@@ -92,6 +101,20 @@ struct ReferenceChannel {
 
 enum class ObserverInit { Zero, Alpha, Explicit };
 
+/// scenario.plant: the simulated airframe's mass [kg] and principal inertias [kg m^2] when they
+/// differ from `airframe` (which the controller and observer keep using).
+struct PlantParams {
+  double mass = 0.0;
+  Eigen::Vector3d inertia = Eigen::Vector3d::Zero();
+};
+
+/// scenario.disturbance: a constant force on the altitude channel [N] and torque [N m] added
+/// to the plant's input (eq. (1)); zero by default.
+struct Disturbance {
+  double force = 0.0;
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+};
+
 struct Scenario {
   std::array<ReferenceChannel, 4> reference{};
   Eigen::Matrix<double, 8, 1> initial_state = Eigen::Matrix<double, 8, 1>::Zero();  // h,phi,theta,psi,v,p,q,r
@@ -100,6 +123,8 @@ struct Scenario {
   Eigen::Vector4d x2hat0 = Eigen::Vector4d::Zero();
   double horizon = 20.0;
   double step = 1e-3;
+  std::optional<PlantParams> plant;  // absent: the plant is `airframe`
+  Disturbance disturbance;
 };
 
 struct Gains {

@@ -23,6 +23,7 @@
 #include "helisynth/json.hpp"
 #include "helisynth/lipschitz.hpp"
 #include "formats/json_text.hpp"
+#include "formats/problem_read.hpp"
 #include "formats/schema_messages.hpp"
 #include "helisynth/schemas_embedded.hpp"
 #include "helisynth/sha256.hpp"
@@ -43,7 +44,16 @@ constexpr double kMaxSimulationSteps = 1e8;
 constexpr double kHalfPi = 1.57079632679489661923;
 
 using detail::approx_text;
+using detail::array_of;
 using detail::child;
+using detail::finite_number;
+using detail::member;
+using detail::nonnegative_number;
+using detail::object_at;
+using detail::optional_number;
+using detail::positive_number;
+using detail::required_member;
+using detail::vector_of;
 using detail::describe;
 using detail::number_text;
 using detail::quoted;
@@ -52,71 +62,6 @@ using detail::quoted;
 // Conversion. The schema has already checked keys, types and simple ranges; the readers below
 // re-check the types they rely on (so that no nlohmann type_error can escape whatever the schema
 // says) and add what a schema cannot say: finiteness and relations between values.
-
-const json* member(const json& object, const char* key) {
-  const auto it = object.find(key);
-  return it == object.end() ? nullptr : &*it;
-}
-
-const json& required_member(const json& object, const char* key, const std::string& path) {
-  if (!object.is_object()) throw InputError(path, "expected an object, got " + describe(object));
-  const json* found = member(object, key);
-  if (found == nullptr) throw InputError(path, "missing required key " + quoted(key));
-  return *found;
-}
-
-const json& object_at(const json& value, const std::string& path) {
-  if (!value.is_object()) throw InputError(path, "expected an object, got " + describe(value));
-  return value;
-}
-
-double finite_number(const json& value, const std::string& path) {
-  if (!value.is_number()) throw InputError(path, "expected a number, got " + describe(value));
-  const double d = value.get<double>();
-  if (!std::isfinite(d)) throw InputError(path, "must be finite, got " + number_text(value));
-  return d;
-}
-
-double positive_number(const json& value, const std::string& path) {
-  const double d = finite_number(value, path);
-  if (!(d > 0)) throw InputError(path, "must be > 0, got " + number_text(value));
-  return d;
-}
-
-double nonnegative_number(const json& value, const std::string& path) {
-  const double d = finite_number(value, path);
-  if (!(d >= 0)) throw InputError(path, "must be >= 0, got " + number_text(value));
-  return d;
-}
-
-using NumberReader = double (*)(const json&, const std::string&);
-
-double optional_number(const json& object, const char* key, const std::string& path,
-                       double fallback, NumberReader read) {
-  const json* value = member(object, key);
-  return value == nullptr ? fallback : read(*value, child(path, key));
-}
-
-const json& array_of(const json& value, std::size_t size, const std::string& path) {
-  if (!value.is_array()) {
-    throw InputError(path,
-                     "expected an array of " + std::to_string(size) + ", got " + describe(value));
-  }
-  if (value.size() != size) {
-    throw InputError(
-        path, "expected " + std::to_string(size) + " entries, got " + std::to_string(value.size()));
-  }
-  return value;
-}
-
-template <int N>
-Eigen::Matrix<double, N, 1> vector_of(const json& value, const std::string& path,
-                                      NumberReader read) {
-  const json& array = array_of(value, N, path);
-  Eigen::Matrix<double, N, 1> out;
-  for (int i = 0; i < N; ++i) out(i) = read(array[i], child(path, i));
-  return out;
-}
 
 std::string string_member(const json& object, const char* key, const std::string& path) {
   const json* value = member(object, key);
@@ -148,6 +93,9 @@ Airframe read_airframe(const json& value, const std::string& path) {
   airframe.gravity = optional_number(object, "gravity", path, airframe.gravity, positive_number);
   airframe.inertia = vector_of<3>(required_member(object, "inertia", path), child(path, "inertia"),
                                   positive_number);
+  if (const json* limits = member(object, "limits")) {
+    airframe.limits = detail::read_actuator_limits(*limits, child(path, "limits"));
+  }
   return airframe;
 }
 
@@ -447,6 +395,13 @@ Scenario read_scenario(const json& value, const std::string& path) {
     } else {
       scenario.observer_init = choice<ObserverInit>(*init, at);
     }
+  }
+
+  if (const json* plant = member(object, "plant")) {
+    scenario.plant = detail::read_plant(*plant, child(path, "plant"));
+  }
+  if (const json* disturbance = member(object, "disturbance")) {
+    scenario.disturbance = detail::read_disturbance(*disturbance, child(path, "disturbance"));
   }
 
   const json* horizon = member(object, "horizon");

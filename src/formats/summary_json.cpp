@@ -27,6 +27,10 @@ json to_json(const SimulationSummary& s) {
                {"kind", s.failure->kind},
                {"reason", s.failure->reason}};
   }
+  json actuator = nullptr;
+  if (s.max_actuator_ratio) {
+    actuator = {{"thrust", s.max_actuator_ratio->thrust}, {"torque", s.max_actuator_ratio->torque}};
+  }
   const IntegrationInfo& in = s.integration;
   return {{"constraints_held", s.constraints_held},
           {"max_e1_ratio", s.max_e1_ratio},
@@ -37,6 +41,7 @@ json to_json(const SimulationSummary& s) {
           {"max_lipschitz_ratio", s.max_lipschitz_ratio},
           {"max_rate_ratio", s.max_rate_ratio},
           {"max_attitude_ratio", s.max_attitude_ratio ? json(*s.max_attitude_ratio) : json(nullptr)},
+          {"max_actuator_ratio", actuator},
           {"t_end", s.t_end},
           {"samples", s.samples},
           {"integration",
@@ -65,6 +70,13 @@ SimulationSummary summary_from_json(const json& j) {
     Eigen::Vector2d ratio;
     field(j, "/max_attitude_ratio", ratio, true);
     s.max_attitude_ratio = ratio;
+  }
+  // Absent in replays written before actuator limits existed: read as null.
+  if (const auto a = j.find("max_actuator_ratio"); a != j.end() && !a->is_null()) {
+    ActuatorRatio ratio;
+    field(j, "/max_actuator_ratio/thrust", ratio.thrust, true);
+    field(j, "/max_actuator_ratio/torque", ratio.torque, true);
+    s.max_actuator_ratio = ratio;
   }
   field(j, "/t_end", s.t_end);
   field(j, "/samples", s.samples);

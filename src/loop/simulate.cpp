@@ -96,6 +96,20 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
 
   ClosedLoopSpec spec;
   spec.airframe = problem.airframe;
+  spec.plant = problem.airframe;
+  if (sc.plant) {
+    require_positive(sc.plant->mass, "/scenario/plant/mass");
+    for (int i = 0; i < 3; ++i) {
+      require_positive(sc.plant->inertia(i), "/scenario/plant/inertia/" + std::to_string(i));
+    }
+    spec.plant.mass = sc.plant->mass;
+    spec.plant.inertia = sc.plant->inertia;
+  }
+  if (!(std::isfinite(sc.disturbance.force) && sc.disturbance.torque.allFinite())) {
+    throw InputError("/scenario/disturbance", "must be finite");
+  }
+  spec.disturbance = sc.disturbance;
+  spec.limits = problem.airframe.limits;
   spec.controller = c;
   spec.scenario = sc;
   spec.L1 = L1;
@@ -107,6 +121,12 @@ ClosedLoopSpec make_closed_loop_spec(const Problem& problem, const Eigen::Matrix
   spec.rate_box = problem.lmi.rate_box;
   spec.attitude_box = problem.lmi.attitude_box;
   return spec;
+}
+
+bool off_nominal(const ClosedLoopSpec& spec) {
+  return spec.plant.mass != spec.airframe.mass || spec.plant.inertia != spec.airframe.inertia ||
+         spec.plant.gravity != spec.airframe.gravity || spec.disturbance.force != 0.0 ||
+         !spec.disturbance.torque.isZero(0.0);
 }
 
 SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings& settings,

@@ -959,10 +959,14 @@ std::string domain_text(const LmiParams& params, const SimulationSummary& s) {
 }
 
 // The replay summary in the certificate's format version: version 1 has no max_attitude_ratio
-// (it had no attitude box, so the field is null in the replay).
-json replayed_as_recorded(const Certificate& cert, const SimulationSummary& s) {
+// (it had no attitude box, so the field is null in the replay); certificates written before
+// actuator limits have no max_actuator_ratio (null without airframe.limits).
+json replayed_as_recorded(const Certificate& cert, const json& recorded, const SimulationSummary& s) {
   json j = to_json(s);
   if (cert.format_version < 2 && j.at("max_attitude_ratio").is_null()) j.erase("max_attitude_ratio");
+  if (recorded.is_object() && !recorded.contains("max_actuator_ratio") && j.at("max_actuator_ratio").is_null()) {
+    j.erase("max_actuator_ratio");
+  }
   return j;
 }
 
@@ -1016,7 +1020,7 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
     }
   }
   const std::string why = !unusable.empty() ? unusable
-                          : replay_difference(recorded_json, replayed_as_recorded(cert, s), "/replay");
+                          : replay_difference(recorded_json, replayed_as_recorded(cert, recorded_json, s), "/replay");
   if (!why.empty()) bad += (bad.empty() ? "" : "; ") + why;
   out.add("replay", bad.empty(),
           (bad.empty() ? std::string("every constraint held, every recorded field agrees with "

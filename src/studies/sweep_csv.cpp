@@ -26,6 +26,7 @@ std::vector<std::string> replay_columns() {
   SimulationSummary s;
   s.failure = Failure{};
   s.max_attitude_ratio = Eigen::Vector2d::Zero();  // two columns, empty without an attitude box
+  s.max_actuator_ratio = ActuatorRatio{};  // four columns, empty without actuator limits
   std::vector<std::pair<std::string, json>> flat;
   flatten(to_json(s), "replay", flat);
   std::vector<std::string> names;
