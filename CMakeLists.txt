@@ -76,6 +76,8 @@ foreach(layer formats solver solver/${HELISYNTH_NEWTON_ENGINE} proof loop studie
   list(APPEND HELISYNTH_CORE_SOURCES ${layer_sources})
 endforeach()
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
+# MODEL.md section 8: a campaign's draws lo + (hi - lo) * U are separately rounded operations.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/studies/campaign_draws.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(helisynth_core
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)

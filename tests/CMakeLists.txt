@@ -42,3 +42,9 @@ set_tests_properties(plots PROPERTIES TIMEOUT 600)
 add_test(NAME docs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:helisynth>)
 set_tests_properties(docs PROPERTIES TIMEOUT 600)
+
+# The campaign reference data (tests/data/reference_campaign.json) is what
+# scripts/reference_campaign.py computes (scipy, and pure-Python integers and floats).
+add_test(NAME campaign_reference
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/reference_campaign.py --check)
+set_tests_properties(campaign_reference PROPERTIES TIMEOUT 120)

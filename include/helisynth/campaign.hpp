@@ -6,11 +6,13 @@
 //   campaign.hpp       the generator, the bound, the --uncertain grammar, the plan and its records
 //   campaign_summary   (below) the summary of a campaign's records and its JSON
 //   the worst-case search (NLopt) and the campaign check of verify are declared here as well.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -18,7 +20,9 @@
 
 #include "helisynth/batch_plan.hpp"
 #include "helisynth/closed_loop.hpp"
+#include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
+#include "helisynth/verify.hpp"
 
 namespace helisynth {
 
@@ -141,6 +145,7 @@ class CampaignPlan : public BatchPlan {
   CampaignSource source_;
   std::vector<Range> ranges_;
   std::vector<bool> scaled_;
+  std::vector<std::vector<double>> spec_;  // LO, HI as typed
   CampaignOptions options_;
   std::size_t draws_ = 0;
 };
@@ -167,16 +172,41 @@ struct CampaignSummary {
   std::string source_kind;
 };
 
+/// The summary accumulated one record at a time (a campaign of a million samples is not held).
+class CampaignTally {
+ public:
+  explicit CampaignTally(const nlohmann::json& header);
+  void add(const nlohmann::json& record);
+  CampaignSummary finish() const;
+
+ private:
+  CampaignSummary s_;
+  double worst_ = 0.0;
+};
+
 /// The summary of `records` (index order) of a campaign with `header`.
 CampaignSummary summarise_campaign(const nlohmann::json& header, const std::vector<nlohmann::json>& records);
 nlohmann::json to_json(const CampaignSummary& s);
-/// The text for stderr, ending with what the bound is and is not.
+/// The text for stderr, ending with summary_statement.
 std::string summary_text(const CampaignSummary& s);
+/// What the bound says and does not: the declared distribution, not a proof; off-nominal
+/// samples (and fixed gains without a certificate) are empirical.
+std::string summary_statement(const CampaignSummary& s);
 
 // ------------------------------------------------------------------------------------------
 // Worst-case search (campaign_worst.cpp)
 
 enum class WorstCaseAlgorithm { DirectL, Crs2, Isres, Mlsl };
+
+template <>
+struct EnumNames<WorstCaseAlgorithm> {
+  static constexpr std::array<std::pair<WorstCaseAlgorithm, const char*>, 4> table{{
+      {WorstCaseAlgorithm::DirectL, "direct-l"},
+      {WorstCaseAlgorithm::Crs2, "crs2"},
+      {WorstCaseAlgorithm::Isres, "isres"},
+      {WorstCaseAlgorithm::Mlsl, "mlsl"},
+  }};
+};
 
 struct WorstCase {
   std::vector<nlohmann::json> values;  // one per key
@@ -192,5 +222,20 @@ WorstCase search_worst_case(const CampaignPlan& plan, WorstCaseAlgorithm algorit
 /// The problem document of `values` with the source's gains embedded, eps1 and eps2 fixed to
 /// the source's values: `simulate FILE` replays it as it is (with the source's settings).
 nlohmann::json replayable_problem(const CampaignPlan& plan, const std::vector<nlohmann::json>& values);
+
+// ------------------------------------------------------------------------------------------
+// verify --campaign (campaign_verify.cpp)
+
+struct CampaignCheckOptions {
+  std::optional<std::size_t> recheck;  // replay K records chosen by recheck_seed (default: all)
+  std::uint64_t recheck_seed = 0;
+  std::string summary;  // a --summary FILE to check against the records
+};
+
+/// Re-derives the campaign in `campaign` from `source` (certificate, or problem with gains) and
+/// its header's keys, seed and counts: the header must be the one they give, every record's
+/// values the draws for its index, the chosen records equal to a new replay field by field, and
+/// the summary file (if given) the summary of the records. InputError for an unreadable file.
+Verdict verify_campaign(const std::string& source, const std::string& campaign, const CampaignCheckOptions& options);
 
 }  // namespace helisynth

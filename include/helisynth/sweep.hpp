@@ -27,6 +27,9 @@ namespace helisynth {
 /// running and the rest of its block goes to a new worker (cold, if the worker died before its
 /// anchor was solved); the others go on. If `emit` throws, the workers are stopped and the
 /// exception propagates. Forks: call it from a single-threaded process.
+/// The same for any BatchPlan (a campaign's points are blocks of their own).
+void run_batch(const BatchPlan& plan, const std::vector<std::size_t>& indices,
+               const std::function<void(const nlohmann::json&)>& emit);
 void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                const std::function<void(const nlohmann::json&)>& emit);
 

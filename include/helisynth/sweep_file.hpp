@@ -8,6 +8,7 @@
 // one row per record.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -22,8 +23,11 @@
 
 namespace helisynth {
 
-/// A header line, checked: every field of the right type and range.
+/// A header line, checked: every field of the right type and range. A sweep's (kind "sweep")
+/// or a clearance campaign's (kind "campaign": campaign.hpp; its campaign_sha256 is held in
+/// sweep_sha256): merge and --resume read both and never mix them.
 struct SweepHeader {
+  std::string kind = "sweep";
   nlohmann::json document;
   std::string sweep_sha256;
   std::size_t points = 0;
@@ -34,8 +38,16 @@ struct SweepHeader {
 /// "sweep_sha256" of 64 hex digits, "problem_sha256" a string, "points" an integer in
 /// [0, max_points] equal to the grid the "axes" ([{key, values}]) and "zip" span, "replay" a
 /// bool, "warm_block" an integer >= 1, "shard" [I, N] with I < N. InputError naming the field.
+/// A header with "kind": "campaign" is read by read_campaign_header instead.
 SweepHeader read_sweep_header(const nlohmann::json& header, const std::string& where,
                               std::size_t max_points = kDefaultMaxPoints);
+/// A campaign's header (campaign_file.cpp): "helisynth_campaign" 1, "kind" "campaign", a
+/// "campaign_sha256" of 64 hex digits, "problem_sha256" a string, "points" in [0, max_points],
+/// "keys" a non-empty array, "shard" [I, N] with I < N.
+SweepHeader read_campaign_header(const nlohmann::json& header, const std::string& where,
+                                 std::size_t max_points = kDefaultMaxPoints);
+/// The shard [I, N] field of a header (shared by both readers).
+void read_shard_field(const nlohmann::json& header, const std::string& where, SweepHeader& h);
 
 /// The one comparison of two sweep headers (resume: the file's against the plan's; merge: each
 /// shard's against the first): the same sweep (sweep_sha256), and with `same_shard` the same
@@ -89,10 +101,21 @@ struct ResumeScan {
   std::set<std::size_t> done;
 };
 
+/// What --resume checks an output against: the run's header, and the values each record of it
+/// must carry (`keys`, in order, and `point(index)`, one value per key).
+struct ResumeTarget {
+  nlohmann::json header;
+  std::size_t points = 0, shard_index = 0, shard_count = 1;
+  std::vector<std::string> keys;
+  std::function<std::vector<nlohmann::json>(std::size_t)> point;
+};
+
 /// Reads the whole file and checks it is this plan's output (its header's sweep_sha256 and
 /// shard, then every record: an index of this shard, at most once, with the grid's values)
 /// before anything is changed; InputError "--resume: FILE:LINE: ..." otherwise.
 ResumeScan scan_for_resume(LineReader& in, const SweepPlan& plan, bool csv);
+/// The same against any target (a campaign's: JSON Lines only).
+ResumeScan scan_for_resume(LineReader& in, const ResumeTarget& target, bool csv);
 
 /// "3, 7-9, 12": ascending indices with runs compressed, at most `limit` items then "...".
 std::string index_list(std::vector<std::size_t> indices, std::size_t limit = 20);

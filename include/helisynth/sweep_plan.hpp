@@ -18,6 +18,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "helisynth/batch_plan.hpp"
 #include "helisynth/sweep_grid.hpp"
 #include "helisynth/sweep_record.hpp"
 #include "helisynth/synthesise.hpp"
@@ -52,7 +53,7 @@ struct PointRun {
 
 /// What a sweep is: the base problem, the grid and the options that change the records. Its
 /// digest identifies the sweep, so that --resume and merge refuse a file of another one.
-class SweepPlan {
+class SweepPlan : public BatchPlan {
  public:
   /// Resolves every key in `base` (problem_edit.hpp's resolve_key with KeyValue::Scalar:
   /// InputError naming it) and checks the options (jobs >= 1, shard_index < shard_count,
@@ -74,16 +75,20 @@ class SweepPlan {
   std::string certificate_path(std::size_t index) const;
 
   /// The anchor of point `index`'s warm-start block (`index` itself for an anchor).
-  std::size_t anchor(std::size_t index) const;
+  std::size_t anchor(std::size_t index) const override;
 
   /// Loads, synthesises (and replays) point `index`, started cold or, when `warm_from` is not
   /// empty, from that solution (its anchor's); never throws: every failure is a record.
   PointRun run_point(std::size_t index, const Eigen::VectorXd& warm_from = {}) const;
   /// The solution x of point `index` solved cold, without replay or certificate (what a block
   /// whose anchor is not emitted starts from); empty when the point is invalid or fails.
-  Eigen::VectorXd anchor_solution(std::size_t index) const;
+  Eigen::VectorXd anchor_solution(std::size_t index) const override;
   /// The record of a point that could not be run (status "error").
-  nlohmann::json failed_record(std::size_t index, const std::string& error) const;
+  nlohmann::json failed_record(std::size_t index, const std::string& error) const override;
+  /// BatchPlan: run_point's record as JSON and its solution.
+  unsigned jobs() const override { return options_.jobs; }
+  double timeout() const override { return options_.timeout; }
+  BatchRun run_point_record(std::size_t index, const Eigen::VectorXd& start) const override;
   /// A record of point `index` with every result field null (status "error").
   SweepRecord empty_record(std::size_t index) const;
 

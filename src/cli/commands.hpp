@@ -44,5 +44,6 @@ void setup_envelope(CLI::App& app, Runner& run);
 void setup_tune(CLI::App& app, Runner& run);
 void setup_sweep(CLI::App& app, Runner& run);
 void setup_merge(CLI::App& app, Runner& run);
+void setup_clear(CLI::App& app, Runner& run);
 
 }  // namespace helisynth::cli

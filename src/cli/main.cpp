@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
       "  helisynth tune problems/certified.json --params controller.k1 --bounds 1:4 -o tuned.json\n"
       "  helisynth export problems/certified.json --format sdpa -o lmi.dat-s       for other SDP solvers\n"
       "  helisynth export cert.json --format c -o gains.h                          gains for flight code\n"
-      "  helisynth import problems/certified.json lmi.sol --from csdp -o cert.json   another solver's point\n\n"
+      "  helisynth import problems/certified.json lmi.sol --from csdp -o cert.json   another solver's point\n"
+      "  helisynth clear cert.json --uncertain scenario.initial_state.1=-0.05:0.05 --samples 100 --seed 1   a campaign\n\n"
       "Exit codes: 0 feasible/valid/held, 1 infeasible/rejected/violated, 2 bad input or usage,\n"
       "3 inaccurate (synth) or no verdict (simulate), 4 synth: LMI feasible but the replay failed,\n"
       "5 internal error.",
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   setup_tune(app, run);
   setup_sweep(app, run);
   setup_merge(app, run);
+  setup_clear(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -24,6 +24,9 @@ int run_merge(const MergeOptions& o) {
   detail::check_outputs({{"-o", o.output}}, inputs);
   const Merged merged = merge_shards(o.shards, o.max_points);
   const bool csv = o.output.size() >= 4 && o.output.compare(o.output.size() - 4, 4, ".csv") == 0;
+  if (csv && merged.header.value("kind", "") == "campaign") {
+    throw InputError("", "-o " + o.output + ": a campaign is written as JSON Lines only");
+  }
   std::string text = file_head(merged.header, csv);
   if (csv) {
     const std::vector<std::string> columns = csv_columns(merged.header);
@@ -45,8 +48,9 @@ void setup_merge(CLI::App& app, Runner& run) {
   auto o = std::make_shared<MergeOptions>();
   CLI::App* sub = app.add_subcommand(
       "merge",
-      "Join the JSON Lines outputs of the shards of one sweep (sweep --shard I/N) into grid order. They must be\n"
-      "of the same sweep and hold every index exactly once; a gap or a duplicate is an error naming the indices.\n"
+      "Join the JSON Lines outputs of the shards of one sweep (sweep --shard I/N) or one campaign (clear --shard\n"
+      "I/K) into index order. They must be of the same sweep or campaign (never a mix) and hold every index\n"
+      "exactly once; a gap or a duplicate is an error naming the indices.\n"
       "Exit: 0 merged, 2 a gap, a duplicate, another sweep's file, a malformed header, or bad usage.");
   sub->add_option("shards", o->shards, "Shard outputs (JSON Lines with their header line)")->required();
   sub->add_option("-o,--output", o->output,

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/batch_output.hpp"
 #include "cli/commands.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json.hpp"
@@ -70,47 +71,6 @@ std::string outside_lmi_note(const std::vector<Axis>& axes, bool replay) {
          "\n";
 }
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
-  const auto slash = text.find('/');
-  auto number = [&](const std::string& s) -> std::size_t {
-    if (s.empty() || s.size() > 9 || s.find_first_not_of("0123456789") != std::string::npos) {
-      throw InputError("", "--shard '" + text + "': expected I/N with integers 0 <= I < N");
-    }
-    return static_cast<std::size_t>(std::stoul(s));
-  };
-  if (slash == std::string::npos) throw InputError("", "--shard '" + text + "': expected I/N");
-  return {number(text.substr(0, slash)), number(text.substr(slash + 1))};
-}
-
-// Whole lines, each with one write(2) (retried on a short write), so that an interrupted sweep
-// leaves complete lines only but perhaps a torn last one, which --resume drops.
-class LineWriter {
- public:
-  explicit LineWriter(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
-  LineWriter(const LineWriter&) = delete;
-  LineWriter& operator=(const LineWriter&) = delete;
-  ~LineWriter() {
-    if (fd_ > 2) ::close(fd_);
-  }
-  void write(const std::string& line) {
-    std::size_t done = 0;
-    while (done < line.size()) {
-      const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) throw InputError("", "cannot write " + name_ + ": " + std::strerror(errno));
-      done += static_cast<std::size_t>(n);
-    }
-  }
-
- private:
-  int fd_;
-  std::string name_;
-};
-
 // --certs: the folder exists and takes a file, before any solve (else every solved point would
 // become an error record).
 void prepare_certs_dir(const std::string& dir) {
@@ -123,87 +83,6 @@ void prepare_certs_dir(const std::string& dir) {
   ::close(fd);
   ::unlink(probe.c_str());
 }
-
-// The output: stdout, a device or FIFO written as it is, or a regular file locked against a
-// second writer (flock), checked by --resume before it is changed, then cut to what is kept.
-// `done`: the indices --resume found.
-std::unique_ptr<LineWriter> open_output(const SweepCliOptions& o, const SweepPlan& plan, bool csv,
-                                        std::set<std::size_t>& done) {
-  const std::string head = file_head(plan.header(), csv);
-  if (o.output.empty()) {
-    auto out = std::make_unique<LineWriter>(STDOUT_FILENO, "stdout");
-    out->write(head);
-    return out;
-  }
-  const std::string& path = o.output;
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
-    if (o.resume) throw InputError("", "--resume: " + path + " is not a regular file");
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
-    if (fd < 0) throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
-    auto out = std::make_unique<LineWriter>(fd, path);
-    out->write(head);
-    return out;
-  }
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOCTTY, 0644);
-  if (fd < 0) throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
-  auto out = std::make_unique<LineWriter>(fd, path);  // closes fd on a throw
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    throw InputError("", "-o " + path + ": " +
-                             (errno == EWOULDBLOCK ? std::string("another process is writing it (a second sweep on one output?)")
-                                                   : std::string("cannot lock it: ") + std::strerror(errno)) +
-                             "; the file is left as it is");
-  }
-  bool fresh = true;
-  std::uintmax_t keep = 0;
-  if (o.resume) {
-    LineReader in = LineReader::from_fd(fd, path);
-    ResumeScan scan = scan_for_resume(in, plan, csv);
-    fresh = scan.fresh;
-    keep = fresh ? 0 : scan.keep_bytes;
-    done = std::move(scan.done);
-  }
-  if (::ftruncate(fd, static_cast<off_t>(keep)) != 0 || ::lseek(fd, 0, SEEK_END) < 0) {
-    throw InputError("", "cannot write " + path + ": " + std::strerror(errno));
-  }
-  if (fresh) out->write(head);
-  return out;
-}
-
-// Points done/total, rate, ETA and failures on one terminal line, at most ten times a second.
-class Progress {
- public:
-  Progress(bool enabled, std::size_t total, std::size_t already)
-      : enabled_(enabled), total_(total), done_(already), start_(std::chrono::steady_clock::now()) {}
-  void add(bool failed) {
-    ++done_;
-    ++new_;
-    failures_ += failed ? 1 : 0;
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (done_ < total_ && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const double rate = elapsed > 0 ? static_cast<double>(new_) / elapsed : 0.0;
-    const double eta = rate > 0 ? static_cast<double>(total_ - done_) / rate : 0.0;
-    constexpr int kWidth = 30;
-    const int filled = total_ ? static_cast<int>(kWidth * done_ / total_) : kWidth;
-    char line[160];
-    std::snprintf(line, sizeof line, "\r[%s%s] %zu/%zu  %.1f points/s  ETA %ld:%02ld  failures %zu",
-                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                  std::string(static_cast<std::size_t>(kWidth - filled), '.').c_str(), done_, total_, rate,
-                  static_cast<long>(eta) / 60, static_cast<long>(eta) % 60, failures_);
-    std::cerr << line << std::flush;
-  }
-  ~Progress() {
-    if (enabled_ && new_ > 0) std::cerr << "\n";
-  }
-
- private:
-  bool enabled_;
-  std::size_t total_, done_, new_ = 0, failures_ = 0;
-  std::chrono::steady_clock::time_point start_, last_{};
-};
 
 int run_sweep_command(const SweepCliOptions& o) {
   detail::check_outputs({{"-o", o.output}}, {{"problem", o.problem}});
@@ -257,7 +136,9 @@ int run_sweep_command(const SweepCliOptions& o) {
   const std::vector<std::string> columns = csv_columns(plan.header());
   if (!o.certs.empty()) prepare_certs_dir(o.certs);
   std::set<std::size_t> done;
-  const std::unique_ptr<LineWriter> out = open_output(o, plan, csv, done);
+  const std::unique_ptr<LineWriter> out = open_batch_output(
+      o.output, o.resume, file_head(plan.header(), csv),
+      [&](LineReader& in) { return scan_for_resume(in, plan, csv); }, done);
 
   std::vector<std::size_t> todo;
   for (const std::size_t i : mine) {

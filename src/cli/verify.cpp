@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "helisynth/campaign.hpp"
 #include "helisynth/certificate.hpp"
 #include "helisynth/error.hpp"
 #include "helisynth/json_io.hpp"
@@ -37,6 +39,10 @@ struct VerifyCliOptions {
   std::string junit;
   double gain_rtol = VerifyOptions{}.gain_rtol;
   double max_input_mb = static_cast<double>(kDefaultMaxInputBytes >> 20);
+  std::string campaign;  // --campaign OUT.jsonl: check a clearance campaign instead
+  std::optional<std::size_t> recheck;
+  std::optional<std::uint64_t> recheck_seed;
+  std::string summary;
 };
 
 struct JunitCase {
@@ -158,7 +164,29 @@ std::string error_text(const std::string& file, const InputError& e) {
   return e.reason().find(file) != std::string::npos ? e.reason() : file + ": " + e.reason();
 }
 
+// verify --campaign: exactly one certificate, or --problem for a campaign of fixed gains.
+int run_verify_campaign(const VerifyCliOptions& o) {
+  if (o.certificates.size() + (o.problem.empty() ? 0 : 1) != 1) {
+    throw InputError("", "--campaign: give exactly one certificate, or --problem P for a campaign of fixed gains");
+  }
+  const std::string source = o.problem.empty() ? o.certificates[0] : o.problem;
+  CampaignCheckOptions options;
+  options.recheck = o.recheck;
+  options.recheck_seed = o.recheck_seed ? *o.recheck_seed : std::random_device{}();
+  options.summary = o.summary;
+  if (o.recheck && !o.quiet) {
+    std::cerr << "verify --campaign: rechecking " << *o.recheck << " records chosen by --recheck-seed "
+              << options.recheck_seed << "\n";
+  }
+  const Verdict v = verify_campaign(source, o.campaign, options);
+  print_report(o.campaign, v, o.quiet);
+  return v.valid ? kExitOk : kExitNo;
+}
+
 int run_verify(const VerifyCliOptions& o) {
+  if (!o.campaign.empty()) return run_verify_campaign(o);
+  if (o.certificates.empty()) throw InputError("", "verify: no certificate given");
+  if (o.recheck || !o.summary.empty()) throw InputError("", "--recheck and --summary belong to --campaign");
   std::vector<detail::NamedPath> inputs{{"--problem", o.problem}};
   for (const std::string& file : o.certificates) inputs.push_back({"certificate", file});
   detail::check_outputs({{"--junit", o.junit}}, inputs);
@@ -267,8 +295,7 @@ void setup_verify(CLI::App& app, Runner& run) {
       "still verified) or bad usage.");
   sub->add_option("certificates", o->certificates,
                   "Certificate files (schemas/certificate.schema.json)")
-      ->required()
-      ->expected(1, -1);
+      ->expected(0, -1);
   sub->add_option(
       "--problem", o->problem,
       "Problem file the certificates must be for (its digest must equal the embedded problem's)");
@@ -293,6 +320,14 @@ void setup_verify(CLI::App& app, Runner& run) {
                               "1e-6 (the recomputed gains are exact to about 1e-15; a looser "
                               "tolerance would pass gains that are not P1^-1 X, P3^-1 Y^T)"));
   sub->add_flag("-q,--quiet", o->quiet, "Text report: only failed checks and the verdict lines");
+  sub->add_option("--campaign", o->campaign,
+                  "OUT.jsonl: check a clearance campaign (helisynth clear) of the one certificate (or of --problem\n"
+                  "with gains): its header re-derived, every record's draws, the records replayed again and\n"
+                  "compared field by field, the bound recomputed");
+  sub->add_option("--recheck", o->recheck, "--campaign: replay only K records, chosen by --recheck-seed (printed)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--recheck-seed", o->recheck_seed, "--campaign: the seed that chooses the --recheck records");
+  sub->add_option("--summary", o->summary, "--campaign: also check this --summary FILE of clear against the records");
   sub->callback([o, &run]() { run = [o]() { return run_verify(*o); }; });
 }
 

@@ -84,6 +84,9 @@ std::size_t axes_points(const json& header, const std::string& where, std::size_
 }  // namespace
 
 SweepHeader read_sweep_header(const json& header, const std::string& where, std::size_t max_points) {
+  if (header.is_object() && header.contains("kind") && header["kind"] == "campaign") {
+    return read_campaign_header(header, where, max_points);
+  }
   if (!header.is_object() || !header.contains("helisynth_sweep")) {
     throw InputError("", where + ": no sweep header (not a helisynth sweep file)");
   }
@@ -105,6 +108,11 @@ SweepHeader read_sweep_header(const json& header, const std::string& where, std:
   }
   if (!field(header, "replay", where).is_boolean()) bad_field(where, "replay", "expected true or false");
   integer_field(header, "warm_block", where, 1, SIZE_MAX);
+  read_shard_field(header, where, h);
+  return h;
+}
+
+void read_shard_field(const json& header, const std::string& where, SweepHeader& h) {
   const json& shard = field(header, "shard", where);
   const bool pair = shard.is_array() && shard.size() == 2;
   const std::optional<std::uint64_t> i = pair ? count_of(shard[0]) : std::nullopt;
@@ -112,11 +120,14 @@ SweepHeader read_sweep_header(const json& header, const std::string& where, std:
   if (!i || !n || *i >= *n) bad_field(where, "shard", "expected [I, N] with integers 0 <= I < N, got " + shown(shard));
   h.shard_index = static_cast<std::size_t>(*i);
   h.shard_count = static_cast<std::size_t>(*n);
-  return h;
 }
 
 void require_same_sweep(const SweepHeader& found, const SweepHeader& expected, bool same_shard,
                         const std::string& where, const std::string& other) {
+  if (found.kind != expected.kind) {
+    throw InputError("", where + ": a " + found.kind + "'s output, not a " + expected.kind + "'s like " + other +
+                             " (a campaign and a sweep do not mix)");
+  }
   if (found.sweep_sha256 != expected.sweep_sha256) {
     throw InputError("", where + ": the output of another sweep than " + other +
                              " (other problem, grid or options: sweep_sha256 " + found.sweep_sha256.substr(0, 12) +
@@ -232,7 +243,7 @@ void check_values(const std::vector<json>& expected, const std::vector<json>& fo
   }
 }
 
-std::size_t json_record_index(const std::string& line, const SweepPlan& plan, const LineReader& in,
+std::size_t json_record_index(const std::string& line, const ResumeTarget& plan, const LineReader& in,
                               const std::string& where) {
   json j;
   try {
@@ -245,14 +256,14 @@ std::size_t json_record_index(const std::string& line, const SweepPlan& plan, co
     refuse(where, "not a record");
   }
   const std::uint64_t index = j["index"].get<std::uint64_t>();
-  if (index >= plan.grid().size()) refuse(where, "index " + std::to_string(index) + " outside the grid");
+  if (index >= plan.points) refuse(where, "index " + std::to_string(index) + " outside the grid");
   std::vector<json> found;
-  for (const Axis& axis : plan.grid().axes()) found.push_back(j["values"].value(axis.key, json()));
-  check_values(plan.grid().point(index), found, index, where);
+  for (const std::string& key : plan.keys) found.push_back(j["values"].value(key, json()));
+  check_values(plan.point(index), found, index, where);
   return static_cast<std::size_t>(index);
 }
 
-std::size_t csv_record_index(const std::string& line, const SweepPlan& plan, std::size_t columns,
+std::size_t csv_record_index(const std::string& line, const ResumeTarget& plan, std::size_t columns,
                              const std::string& where) {
   const std::vector<std::string> fields = parse_csv_line(line);
   const std::string& first = fields[0];
@@ -261,13 +272,13 @@ std::size_t csv_record_index(const std::string& line, const SweepPlan& plan, std
   }
   std::uint64_t index = 0;
   const auto [end, ec] = std::from_chars(first.data(), first.data() + first.size(), index);
-  if (ec != std::errc() || end != first.data() + first.size() || index >= plan.grid().size()) {
+  if (ec != std::errc() || end != first.data() + first.size() || index >= plan.points) {
     refuse(where, "index " + (first.size() > 24 ? first.substr(0, 24) + "..." : first) + " outside the grid");
   }
   std::vector<json> found;
-  for (std::size_t a = 0; a < plan.grid().axes().size(); ++a) found.emplace_back(fields[1 + a]);
+  for (std::size_t a = 0; a < plan.keys.size(); ++a) found.emplace_back(fields[1 + a]);
   std::vector<json> expected;
-  for (const json& v : plan.grid().point(index)) expected.emplace_back(parse_csv_line(csv_field(v))[0]);
+  for (const json& v : plan.point(index)) expected.emplace_back(parse_csv_line(csv_field(v))[0]);
   check_values(expected, found, index, where);
   return static_cast<std::size_t>(index);
 }
@@ -275,10 +286,21 @@ std::size_t csv_record_index(const std::string& line, const SweepPlan& plan, std
 }  // namespace
 
 ResumeScan scan_for_resume(LineReader& in, const SweepPlan& plan, bool csv) {
-  const json header = plan.header();
-  const SweepHeader expected = read_sweep_header(header, "this sweep", SIZE_MAX);
+  ResumeTarget target;
+  target.header = plan.header();
+  target.points = plan.grid().size();
+  target.shard_index = plan.options().shard_index;
+  target.shard_count = plan.options().shard_count;
+  for (const Axis& axis : plan.grid().axes()) target.keys.push_back(axis.key);
+  target.point = [&plan](std::size_t index) { return plan.grid().point(index); };
+  return scan_for_resume(in, target, csv);
+}
+
+ResumeScan scan_for_resume(LineReader& in, const ResumeTarget& plan, bool csv) {
+  const json& header = plan.header;
+  const SweepHeader expected = read_sweep_header(header, "this " + std::string(header.contains("kind") ? "campaign" : "sweep"), SIZE_MAX);
   const std::string head = file_head(header, csv);
-  const std::size_t columns = csv_columns(header).size();
+  const std::size_t columns = csv ? csv_columns(header).size() : 0;
   const std::size_t head_lines = csv ? 2 : 1;
   auto where = [&]() { return "--resume: " + in.name() + ":" + std::to_string(in.number()); };
   ResumeScan scan;
@@ -297,12 +319,11 @@ ResumeScan scan_for_resume(LineReader& in, const SweepPlan& plan, bool csv) {
   }
   scan.fresh = false;
   scan.keep_bytes = in.complete_bytes();
-  const SweepOptions& o = plan.options();
   while (in.next(line)) {
     if (!in.complete()) break;  // a torn last record: cut
     const std::size_t index =
         csv ? csv_record_index(line, plan, columns, where()) : json_record_index(line, plan, in, where());
-    if (index % o.shard_count != o.shard_index) refuse(where(), "index " + std::to_string(index) + " is not in this shard");
+    if (index % plan.shard_count != plan.shard_index) refuse(where(), "index " + std::to_string(index) + " is not in this shard");
     if (!scan.done.insert(index).second) refuse(where(), "index " + std::to_string(index) + " is recorded twice");
     scan.keep_bytes = in.complete_bytes();
   }

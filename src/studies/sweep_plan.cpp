@@ -190,6 +190,11 @@ PointRun SweepPlan::run_point(std::size_t index, const Eigen::VectorXd& warm_fro
   return run;
 }
 
+BatchRun SweepPlan::run_point_record(std::size_t index, const Eigen::VectorXd& start) const {
+  PointRun run = run_point(index, start);
+  return {to_json(run.record), std::move(run.x)};
+}
+
 Eigen::VectorXd SweepPlan::anchor_solution(std::size_t index) const {
   try {
     const Problem problem = problem_from_json(point_document(index));

@@ -1,4 +1,4 @@
-// Running a sweep's points on a WorkerPool: warm-start blocks as jobs, records emitted in the
+// Running a batch's points (a sweep's, a campaign's) on a WorkerPool: warm-start blocks as jobs, records emitted in the
 // order of the indices, a lost worker's point as an error record (sweep.hpp).
 #include <algorithm>
 #include <deque>
@@ -24,7 +24,7 @@ struct Block {
   bool cold = false;
 };
 
-std::deque<Block> make_blocks(const SweepPlan& plan, const std::vector<std::size_t>& indices) {
+std::deque<Block> make_blocks(const BatchPlan& plan, const std::vector<std::size_t>& indices) {
   std::deque<Block> blocks;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     if (k == 0 || plan.anchor(indices[k]) != plan.anchor(indices[k - 1])) {
@@ -35,7 +35,7 @@ std::deque<Block> make_blocks(const SweepPlan& plan, const std::vector<std::size
   }
   // Fewer blocks than workers: halve the largest until every worker has one (or the blocks are
   // single points). The second half's worker solves the anchor again; the records do not change.
-  while (!blocks.empty() && blocks.size() < plan.options().jobs) {
+  while (!blocks.empty() && blocks.size() < plan.jobs()) {
     const auto largest = std::max_element(blocks.begin(), blocks.end(), [](const Block& a, const Block& b) {
       return a.last - a.first < b.last - b.first;
     });
@@ -53,7 +53,7 @@ std::string block_text(const Block& b) {
 
 // Runs a block in order: sends "k RECORD" for each position k, and "A" once the start is known
 // when the anchor is not one of the block's points.
-void run_block(const SweepPlan& plan, const std::vector<std::size_t>& indices, const std::string& job,
+void run_block(const BatchPlan& plan, const std::vector<std::size_t>& indices, const std::string& job,
                const WorkerPool::Send& send) {
   std::istringstream in(job);
   Block block;
@@ -64,20 +64,20 @@ void run_block(const SweepPlan& plan, const std::vector<std::size_t>& indices, c
   std::size_t k = block.first;
   const std::size_t anchor = plan.anchor(indices[k]);
   if (anchor == indices[k]) {
-    PointRun run = plan.run_point(anchor);
-    start = std::move(run.x);
-    send(std::to_string(k++) + " " + to_json(run.record).dump());
+    BatchRun run = plan.run_point_record(anchor, {});
+    start = std::move(run.start);
+    send(std::to_string(k++) + " " + run.record.dump());
   } else if (!block.cold) {
     start = plan.anchor_solution(anchor);
     send("A");
   }
-  for (; k < block.last; ++k) send(std::to_string(k) + " " + to_json(plan.run_point(indices[k], start).record).dump());
+  for (; k < block.last; ++k) send(std::to_string(k) + " " + plan.run_point_record(indices[k], start).record.dump());
 }
 
 // The parent's side: what each job (block) still has to run, and the records in order.
 class Emitter {
  public:
-  Emitter(const SweepPlan& plan, const std::vector<std::size_t>& indices, WorkerPool& pool,
+  Emitter(const BatchPlan& plan, const std::vector<std::size_t>& indices, WorkerPool& pool,
           const std::function<void(const json&)>& emit)
       : plan_(plan), indices_(indices), pool_(pool), emit_(emit), done_(indices.size()) {}
 
@@ -108,7 +108,7 @@ class Emitter {
                                     : "this point's warm-start anchor (point " + std::to_string(anchor) + ")";
     done_[k] = plan_.failed_record(
         indices_[k], loss.timed_out ? "timeout: the solve of " + running + " ran longer than --timeout " +
-                                          detail::num6(plan_.options().timeout) +
+                                          detail::num6(plan_.timeout()) +
                                           " s of wall time (a limit of this machine and its load: another run may finish it)"
                                     : "the worker process running " + running + " died: " + loss.death_text());
     if (k + 1 < job.block.last) submit({k + 1, job.block.last, job.block.cold || !job.anchor_solved}, true);
@@ -132,7 +132,7 @@ class Emitter {
     }
   }
 
-  const SweepPlan& plan_;
+  const BatchPlan& plan_;
   const std::vector<std::size_t>& indices_;
   WorkerPool& pool_;
   const std::function<void(const json&)>& emit_;
@@ -143,15 +143,20 @@ class Emitter {
 
 }  // namespace
 
-void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
+void run_batch(const BatchPlan& plan, const std::vector<std::size_t>& indices,
                const std::function<void(const json&)>& emit) {
-  WorkerPool pool({plan.options().jobs, plan.options().timeout},
+  WorkerPool pool({plan.jobs(), plan.timeout()},
                   [&](const std::string& job, const WorkerPool::Send& send) { run_block(plan, indices, job, send); });
   Emitter emitter(plan, indices, pool, emit);
   for (const Block& block : make_blocks(plan, indices)) emitter.submit(block, false);
   pool.run({[&](std::size_t id, const std::string& line) { emitter.line(id, line); },
             [&](std::size_t id, const WorkerLoss& loss) { emitter.lost(id, loss); }});
-  if (!emitter.finished()) throw std::runtime_error("sweep: the workers ended with points not recorded");
+  if (!emitter.finished()) throw std::runtime_error("the workers ended with points not recorded");
+}
+
+void run_sweep(const SweepPlan& plan, const std::vector<std::size_t>& indices,
+               const std::function<void(const json&)>& emit) {
+  run_batch(plan, indices, emit);
 }
 
 bool is_failure(const json& record) {
