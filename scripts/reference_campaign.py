@@ -6,9 +6,12 @@ Writes tests/data/reference_campaign.json (or checks that file with --check):
     U = (z >> 11) * 2^-53 and lo + (hi - lo) * U in Python floats (IEEE doubles, each
     operation rounded once), for samples 0, 1, 65535 and 10^6, draws k = 0..3, two seeds;
   - bounds: the one-sided Clopper-Pearson bound BetaInv(1 - beta; k + 1, N - k) from
-    scipy.stats.beta.ppf, and the same bound found a second way, by bisection on the binomial
-    tail P(Bin(N, p) <= k) = beta summed term by term in pure Python (math.lgamma, math.fsum):
-    the two must agree to 1e-9 relative before the file is written;
+    scipy.stats.beta.ppf ("scipy"), and the same bound found a second way: for 0 < k < N by
+    bisection on the binomial tail P(Bin(N, p) <= k) = beta summed term by term in pure Python
+    (math.comb, math.log1p, math.fsum; "bisection"), for k = 0 and k = N from the closed forms ("closed").
+    The two must agree to 1e-9 relative before the file is written. scipy is handed 1 - beta
+    rounded to a double (for beta = 1e-6 an error of about 5e-11 relative in beta), so the
+    second route is the closer one;
   - sample counts: ceil(ln(beta) / log1p(-p));
   - chi2_999: the 0.999 quantile of chi-square with 99 degrees of freedom (the uniformity test).
 """
@@ -42,8 +45,8 @@ def binomial_cdf(k, n, p):
     """P(Bin(n, p) <= k) by direct summation in log space."""
     terms = []
     for j in range(k + 1):
-        log_term = math.lgamma(n + 1) - math.lgamma(j + 1) - math.lgamma(n - j + 1)
-        log_term += j * math.log(p) + (n - j) * math.log1p(-p)
+        # math.comb is exact and math.log of an integer is correctly rounded: no lgamma of 1e4.
+        log_term = math.log(math.comb(n, j)) + j * math.log(p) + (n - j) * math.log1p(-p)
         terms.append(math.exp(log_term))
     return math.fsum(terms)
 
@@ -61,12 +64,20 @@ def bound_by_bisection(k, n, beta):
     return 0.5 * (lo + hi)
 
 
-def clopper_pearson(k, n, beta):
+def scipy_bound(k, n, beta):
+    """BetaInv(1 - beta; k + 1, N - k) from scipy (handed 1 - beta, rounded to a double)."""
+    if k == n:
+        return 1.0
+    return float(stats.beta.ppf(1.0 - beta, k + 1, n - k))
+
+
+def closed_bound(k, n, beta):
+    """The closed forms of MODEL.md section 8: 1 - beta^(1/N) at k = 0, 1 at k = N."""
     if k == n:
         return 1.0
     if k == 0:
-        return 1.0 - beta ** (1.0 / n)
-    return float(stats.beta.ppf(1.0 - beta, k + 1, n - k))
+        return -math.expm1(math.log(beta) / n)
+    return None
 
 
 def reference():
@@ -82,12 +93,12 @@ def reference():
     for beta in (0.05, 1e-6):
         for n in (10, 1000, 13809):
             for k in (0, 1, 5, n):
-                value = clopper_pearson(k, n, beta)
-                if 0 < k < n:
-                    second = bound_by_bisection(k, n, beta)
-                    if abs(second - value) > 1e-9 * value:
-                        sys.exit(f"scipy and the binomial tail disagree at k={k} N={n} beta={beta}: {value} {second}")
-                bounds.append({"k": k, "N": n, "beta": beta, "bound": value})
+                value = scipy_bound(k, n, beta)
+                second = bound_by_bisection(k, n, beta) if 0 < k < n else closed_bound(k, n, beta)
+                if abs(second - value) > 1e-9 * value:
+                    sys.exit(f"scipy and the second route disagree at k={k} N={n} beta={beta}: {value} {second}")
+                bounds.append({"k": k, "N": n, "beta": beta, "scipy": value,
+                               "bisection": second if 0 < k < n else None, "closed": closed_bound(k, n, beta)})
     counts = []
     for p, beta in ((1e-3, 1e-6), (1e-2, 0.05), (0.1, 0.01), (1e-4, 1e-3)):
         counts.append({"p": p, "beta": beta, "N": math.ceil(math.log(beta) / math.log1p(-p))})

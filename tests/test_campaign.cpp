@@ -72,14 +72,18 @@ TEST(CampaignGenerator, TenToTheFiveDrawsPassAChiSquareTestOfUniformity) {
   }
 }
 
-TEST(CampaignBound, EqualsScipyAndTheBinomialTail) {
+TEST(CampaignBound, EqualsScipyAndTheBinomialTailOrTheClosedForm) {
   const json ref = reference();
   ASSERT_EQ(ref["bounds"].size(), 24u);
   for (const json& b : ref["bounds"]) {
     const std::size_t k = b["k"], N = b["N"];
-    const double beta = b["beta"], expected = b["bound"];
+    const double beta = b["beta"], scipy = b["scipy"];
     SCOPED_TRACE("k " + std::to_string(k) + " N " + std::to_string(N) + " beta " + std::to_string(beta));
-    EXPECT_NEAR(clopper_pearson_upper(k, N, beta), expected, 1e-12 * expected);
+    const double bound = clopper_pearson_upper(k, N, beta);
+    // scipy sees 1 - beta rounded: about 5e-11 relative in beta = 1e-6 (reference_campaign.py).
+    EXPECT_NEAR(bound, scipy, 1e-9 * scipy);
+    const double second = b["bisection"].is_null() ? b["closed"].get<double>() : b["bisection"].get<double>();
+    EXPECT_NEAR(bound, second, 1e-12 * second);
   }
 }
 

@@ -18,6 +18,8 @@
 #include <nlohmann/json.hpp>
 
 #include "helisynth/campaign.hpp"
+#include "helisynth/certificate.hpp"
+#include "helisynth/synthesise.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
@@ -146,7 +148,7 @@ TEST_F(CampaignCli, OneAndTwoJobsAndShardsPlusMergeGiveIdenticalFiles) {
   EXPECT_EQ(r.code, 2);
   r = run(base + " --resume -o " + path("o.jsonl"));
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("left as it is"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("another campaign"), std::string::npos) << r.err;
 }
 
 TEST_F(CampaignCli, MergeRefusesToMixACampaignAndASweep) {
@@ -162,22 +164,31 @@ TEST_F(CampaignCli, MergeRefusesToMixACampaignAndASweep) {
 }
 
 TEST_F(CampaignCli, ExitCodesAndTheSampleCountFromAProbability) {
-  // h0 in [4.95, 5.05]: |e1_h(0)| >= kb1_h = 1 for h0 <= 5, Assumption 1 fails there.
-  CliRun r = run("clear " + path("p.json") + " --uncertain scenario.initial_state.0=4.9:5.06 --samples 8 --seed 3 -o " +
+  // h0 in [4.6, 5.4]: |e1_h(0)| = 6 - h0 >= kb1_h = 1 for h0 <= 5, Assumption 1 fails there. Seed
+  // 22 draws no h0 in (4.97, 5.15), where the barrier makes the loop stiff (checked here).
+  CliRun r = run("clear " + path("p.json") + " --uncertain scenario.initial_state.0=4.6:5.4 --samples 8 --seed 22 -o " +
                  path("v.jsonl") + " --summary " + path("v.summary.json"));
   EXPECT_EQ(r.code, 1) << r.err;
   std::size_t violated = 0;
   const std::vector<std::string> l = lines(slurp(path("v.jsonl")));
+  ASSERT_EQ(l.size(), 9u);
   for (std::size_t i = 1; i < l.size(); ++i) {
     const json rec = json::parse(l[i]);
-    const double h0 = rec["values"]["scenario.initial_state.0"];
+    const double h0 = 4.6 + (5.4 - 4.6) * campaign_uniform(22, i - 1, 0);
+    ASSERT_TRUE(h0 <= 4.97 || h0 >= 5.15) << h0;
     EXPECT_EQ(rec["constraints_held"].get<bool>(), h0 > 5.0) << h0;
-    violated += h0 > 5.0 ? 0 : 1;
+    if (h0 <= 5.0) {
+      EXPECT_EQ(rec["failure"]["kind"], "assumption");
+      EXPECT_EQ(rec["failure"]["channel"], "h");
+      ++violated;
+    }
   }
   const json summary = json::parse(slurp(path("v.summary.json")));
+  EXPECT_EQ(violated, 4u);
   EXPECT_EQ(summary["violations"], violated);
-  EXPECT_GT(violated, 0u);
+  EXPECT_EQ(summary["by_channel"]["assumption/h"], violated);
   EXPECT_EQ(summary["bound"], clopper_pearson_upper(violated, 8, 0.05));
+  EXPECT_NE(r.err.find("assumption/h: 4"), std::string::npos) << r.err;
 
   // ln(0.1) / ln(0.9) = 21.85...: 22 samples.
   r = run("clear " + path("p.json") + kKeys + " --probability 0.1 --confidence 0.9 --seed 1 -q -o " + path("n.jsonl"));
@@ -251,6 +262,44 @@ TEST_F(CampaignCli, VerifyRejectsEditedRecordsHeadersSummariesAndDraws) {
   r = run("verify --problem " + path("p.json") + " --campaign " + path("c.jsonl") + " --summary " + path("s2.json"));
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("FAIL  summary"), std::string::npos) << r.out;
+}
+
+TEST_F(CampaignCli, ACertificatesGainsAndIntegrationAreWhatEachSampleReplays) {
+  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json");
+  json doc = json::parse(in);
+  doc["scenario"]["horizon"] = 2;
+  std::ofstream(path("nh.json")) << doc.dump(2);
+  ASSERT_EQ(run("synth " + path("nh.json") + " -q -o " + path("nh.cert.json")).code, 0);
+  const std::string keys = " --uncertain scenario.initial_state.1=-0.05:0.05 --uncertain airframe.inertia=*0.95:1.05";
+  CliRun r = run("clear " + path("nh.cert.json") + keys + " --samples 4 --seed 3 -j 2 -o " + path("c.jsonl"));
+  ASSERT_LE(r.code, 1) << r.err;
+  const std::vector<std::string> l = lines(slurp(path("c.jsonl")));
+  ASSERT_EQ(l.size(), 5u);
+  EXPECT_EQ(json::parse(l[0])["source"], "certificate");
+  const Certificate cert = load_certificate_file(path("nh.cert.json"));
+  for (std::size_t i = 1; i < l.size(); ++i) {
+    const json rec = json::parse(l[i]);
+    json sample = doc;
+    set_key(sample, "scenario.initial_state.1", rec["values"]["scenario.initial_state.1"]);
+    set_key(sample, "airframe.inertia", rec["values"]["airframe.inertia"]);
+    // An array key draws every element: three draws after the first key's one.
+    for (std::size_t e = 0; e < 3; ++e) {
+      const double nominal = doc["airframe"]["inertia"][e];
+      EXPECT_EQ(rec["values"]["airframe.inertia"][e].get<double>(),
+                nominal * 0.95 + (nominal * 1.05 - nominal * 0.95) * campaign_uniform(3, i - 1, 1 + e));
+    }
+    // synthesise.hpp's replay(): the certificate's gains, solved eps1, eps2, the problem's law.
+    const SimulationSummary s = replay(problem_from_json(sample), cert, SimulationSettings{});
+    EXPECT_EQ(rec["max_e1_ratio"], json(s.max_e1_ratio));
+    EXPECT_EQ(rec["max_rate_ratio"], json(s.max_rate_ratio));
+    EXPECT_EQ(rec["constraints_held"], s.constraints_held);
+  }
+  r = run("verify " + path("nh.cert.json") + " --campaign " + path("c.jsonl"));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  // Another certificate's campaign is refused (its digest is in the header).
+  r = run("verify --problem " + path("p.json") + " --campaign " + path("c.jsonl"));
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("FAIL  header"), std::string::npos) << r.out;
 }
 
 // The worst ratio of the small problem replayed with h(0) = h0 (the attitude at its reference).

@@ -185,7 +185,7 @@ void setup_clear(CLI::App& app, Runner& run) {
                   "P: draw the N whose zero violations bound the violation probability by P (with --confidence)");
   sub->add_option("--confidence", o->confidence, "C = 1 - beta of the bound (default 0.95)");
   sub->add_option("--beta", o->beta, "beta = 1 - C, instead of --confidence");
-  sub->add_option("--seed", o->seed, "S, a decimal integer in [0, 2^64)")->required();
+  sub->add_option("--seed", o->seed, "S, a decimal integer in [0, 2^64) (required)");
   sub->add_option("-j,--jobs", o->jobs, "Samples replayed in parallel (worker processes; default: all cores)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--shard", o->shard, "I/K: run only the samples with index % K == I (merge joins the shards)");

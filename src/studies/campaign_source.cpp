@@ -71,7 +71,7 @@ CampaignSource load_campaign_source(const std::string& path) {
   const json j = read_json_file(path);
   CampaignSource s;
   try {
-    const bool certificate = j.is_object() && j.contains("format_version") && j.contains("decision");
+    const bool certificate = j.is_object() && j.contains("format_version") && j.contains("problem_sha256");
     s = certificate ? from_certificate(j, path) : from_problem(j, path);
     const Problem p = problem_from_json(s.problem);
     if (!p.controller || !p.scenario) {

@@ -129,9 +129,11 @@ void require_same_sweep(const SweepHeader& found, const SweepHeader& expected, b
                              " (a campaign and a sweep do not mix)");
   }
   if (found.sweep_sha256 != expected.sweep_sha256) {
-    throw InputError("", where + ": the output of another sweep than " + other +
-                             " (other problem, grid or options: sweep_sha256 " + found.sweep_sha256.substr(0, 12) +
-                             " vs " + expected.sweep_sha256.substr(0, 12) + ")");
+    const bool sweep = found.kind == "sweep";
+    throw InputError("", where + ": the output of another " + found.kind + " than " + other +
+                             (sweep ? " (other problem, grid or options: sweep_sha256 "
+                                    : " (other source, keys, seed, count or integration: campaign_sha256 ") +
+                             found.sweep_sha256.substr(0, 12) + " vs " + expected.sweep_sha256.substr(0, 12) + ")");
   }
   if (same_shard && (found.shard_index != expected.shard_index || found.shard_count != expected.shard_count)) {
     throw InputError("", where + ": the output of another shard (" + std::to_string(found.shard_index) + "/" +
@@ -233,7 +235,7 @@ void check_header_line(const std::string& line, bool csv, const SweepHeader& exp
   } catch (const InputError&) {
     refuse(where, "no sweep header");
   }
-  require_same_sweep(read_sweep_header(j, where, SIZE_MAX), expected, true, where, "this sweep");
+  require_same_sweep(read_sweep_header(j, where, SIZE_MAX), expected, true, where, "this " + expected.kind);
 }
 
 void check_values(const std::vector<json>& expected, const std::vector<json>& found, std::size_t index,
