@@ -9,6 +9,8 @@
 #
 # N is decimal (a leading zero is allowed: 010 is ten tasks), 1 to 10000.
 # The binary is $HELISYNTH, else build/helisynth of this checkout, else `helisynth` on PATH.
+# HELISYNTH_SUBCOMMAND=clear submits a clearance campaign instead (PROBLEM: its certificate,
+# SWEEP-ARGS: clear's --uncertain, --samples, --seed ...).
 # Extra sbatch options for both jobs (partition, account, time): $SWEEP_SBATCH_OPTS, split at
 # blanks (no quoting, no expansion).
 # Prints the two job ids. If a task fails, the merge is cancelled (--kill-on-invalid-dep), so
@@ -58,7 +60,14 @@ case "$outdir" in *\\*) die "OUTDIR resolves to '$outdir', which contains a back
 logdir=${outdir//%/%%}  # Slurm's --output expands %A, %a, %j...; %% is a literal %
 
 # Check the sweep arguments here (a bad key is exit 2 before any solve) rather than in N tasks.
-"$HELISYNTH" sweep "$problem" --check "$@" >&2
+# HELISYNTH_SUBCOMMAND=clear: a clearance campaign (PROBLEM is its certificate; the array's
+# shards are `clear --shard`, merged the same way).
+case "${HELISYNTH_SUBCOMMAND:-sweep}" in
+  sweep|clear) ;;
+  *) die "HELISYNTH_SUBCOMMAND must be sweep or clear, got '${HELISYNTH_SUBCOMMAND}'" ;;
+esac
+export HELISYNTH_SUBCOMMAND=${HELISYNTH_SUBCOMMAND:-sweep}
+"$HELISYNTH" "$HELISYNTH_SUBCOMMAND" "$problem" --check "$@" >&2
 extra=()
 read -r -a extra <<<"${SWEEP_SBATCH_OPTS:-}"
 

@@ -33,5 +33,17 @@ else
   min=$(number SLURM_ARRAY_TASK_MIN)
   count=$((max - min + 1))
 fi
-exec "${HELISYNTH:-helisynth}" sweep "$problem" --shard "$task/$count" -j "${SLURM_CPUS_PER_TASK:-1}" \
-  --resume -o "$outdir/shard-$task.jsonl" "$@"
+# HELISYNTH_SUBCOMMAND=clear runs a clearance campaign's shard instead (PROBLEM is then its
+# certificate): its exit 1 (a sample violated) and 3 (a sample without a verdict) are results
+# with every record written, not a failed task.
+case "${HELISYNTH_SUBCOMMAND:-sweep}" in
+  sweep)
+    exec "${HELISYNTH:-helisynth}" sweep "$problem" --shard "$task/$count" -j "${SLURM_CPUS_PER_TASK:-1}" \
+      --resume -o "$outdir/shard-$task.jsonl" "$@" ;;
+  clear)
+    status=0
+    "${HELISYNTH:-helisynth}" clear "$problem" --shard "$task/$count" -j "${SLURM_CPUS_PER_TASK:-1}" \
+      --resume -o "$outdir/shard-$task.jsonl" "$@" || status=$?
+    case "$status" in 0|1|3) exit 0 ;; *) exit "$status" ;; esac ;;
+  *) echo "sweep.sbatch: HELISYNTH_SUBCOMMAND must be sweep or clear, got '${HELISYNTH_SUBCOMMAND}'" >&2; exit 2 ;;
+esac

@@ -71,6 +71,24 @@ python3 "$src/tests/same_sweep.py" 20 "$work/single.jsonl" "$work/slurm/sweep.js
   fail "the merged Slurm sweep differs from the single-process sweep"
 echo "slurm_array_sweep: array sweep equal to the single-process sweep at $(($(date +%s) - start)) s"
 
+# ---- a clearance campaign as a 3-task array (HELISYNTH_SUBCOMMAND=clear, issue 16): the merged
+# file is the single-process campaign's, byte for byte (a campaign record has no timing field).
+gains=$src/problems/paper-gains-replay.json
+campaign=(--uncertain scenario.initial_state.1=0.25:0.35 --uncertain scenario.initial_state.5=*0.9:1.1 --samples 8 --seed 5 -q)
+status=0
+"$bin" clear "$gains" "${campaign[@]}" -j 1 -o "$work/single-campaign.jsonl" || status=$?
+[ "$status" -le 1 ] || fail "the single-process campaign failed (exit $status)"
+status=0
+HELISYNTH=$bin HELISYNTH_SUBCOMMAND=clear timeout 300 bash "$src/scripts/sweep-slurm.sh" 3 "$gains" "$work/campaign" \
+  --wait "${campaign[@]}" || status=$?
+if [ "$status" -ne 0 ]; then
+  for f in "$work"/campaign/*.out; do [ -f "$f" ] && { echo "--- $f" >&2; cat "$f" >&2; }; done
+  fail "sweep-slurm.sh of a campaign exited with $status"
+fi
+cmp "$work/single-campaign.jsonl" "$work/campaign/sweep.jsonl" ||
+  fail "the merged Slurm campaign differs from the single-process campaign"
+echo "slurm_array_sweep: array campaign equal to the single-process campaign at $(($(date +%s) - start)) s"
+
 # ---- a hostile folder name: nothing in it may run, N=010 is ten tasks.
 tag=PWNED-${work##*.}
 hostile="$work/h a b	c';touch $tag-0 #d\"e\$(touch $tag-1)\`touch $tag-2\`;touch $tag-3;\$((a[\$(touch $tag-4)]))%j%%%A%a

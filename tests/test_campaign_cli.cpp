@@ -281,7 +281,7 @@ TEST_F(CampaignCli, ACertificatesGainsAndIntegrationAreWhatEachSampleReplays) {
     const json rec = json::parse(l[i]);
     json sample = doc;
     set_key(sample, "scenario.initial_state.1", rec["values"]["scenario.initial_state.1"]);
-    set_key(sample, "airframe.inertia", rec["values"]["airframe.inertia"]);
+    sample["airframe"]["inertia"] = rec["values"]["airframe.inertia"];
     // An array key draws every element: three draws after the first key's one.
     for (std::size_t e = 0; e < 3; ++e) {
       const double nominal = doc["airframe"]["inertia"][e];

@@ -41,6 +41,7 @@ struct ClearOptions {
   std::optional<WorstCaseAlgorithm> worst_case;
   std::size_t evals = 200;
   std::size_t max_points = kDefaultMaxPoints;
+  bool check = false;
   bool quiet = false;
 };
 
@@ -113,6 +114,11 @@ int run_clear(const ClearOptions& o) {
   // The nominal problem and the first sample must load: a key or range no sample accepts is
   // a usage error, not a file of error records.
   plan.spec_of(plan.document_at(plan.values(0)));
+  if (o.check) {
+    std::cout << "helisynth clear: " << plan.options().samples << " samples, " << plan.indices().size()
+              << " in this shard, " << plan.draws_per_sample() << " draws each\n";
+    return kExitOk;
+  }
   if (o.worst_case) return run_worst_case(o, plan);
   if (o.resume && o.output.empty()) throw InputError("", "--resume needs -o OUT (the file to resume)");
   if (ends_with(o.output, ".csv")) throw InputError("", "-o " + o.output + ": a campaign is written as JSON Lines only");
@@ -201,6 +207,7 @@ void setup_clear(CLI::App& app, Runner& run) {
   sub->add_option("--max-points", o->max_points, "Refuse a campaign of more samples than this")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--check", o->check, "Check the source, keys and options and load sample 0; replay nothing");
   sub->add_flag("-q,--quiet", o->quiet, "No summary or progress on stderr (errors still print)");
   sub->callback([o, &run]() { run = [o]() { return run_clear(*o); }; });
 }

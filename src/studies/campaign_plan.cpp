@@ -121,7 +121,15 @@ std::vector<json> CampaignPlan::values(std::size_t index) const {
 
 json CampaignPlan::document_at(const std::vector<json>& values) const {
   json doc = source_.problem;
-  for (std::size_t a = 0; a < ranges_.size(); ++a) set_at(doc, ranges_[a].pointer, values[a]);
+  // An array key's value is the array of its drawn elements (set_at would set every element
+  // to one value).
+  for (std::size_t a = 0; a < ranges_.size(); ++a) {
+    if (ranges_[a].array) {
+      doc.at(ranges_[a].pointer) = values[a];
+    } else {
+      set_at(doc, ranges_[a].pointer, values[a]);
+    }
+  }
   return doc;
 }
 

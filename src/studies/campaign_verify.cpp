@@ -143,7 +143,9 @@ Verdict verify_campaign(const std::string& source, const std::string& campaign, 
   v.checks.push_back({"bound", true,
                       "recomputed from the records: " + std::to_string(s.violations + s.undecided) + " of " +
                           std::to_string(s.samples) + " violated or undecided, p <= " + detail::num6(s.bound) +
-                          " at confidence " + detail::num6(1.0 - s.beta) + " (" + summary_statement(s) + ")"});
+                          " at confidence " + detail::num6(1.0 - s.beta) +
+                          " (about the declared distribution, not a proof for every point of the box" +
+                          (s.source_kind == "problem" || s.off_nominal > 0 ? "; empirical off nominal)" : ")")});
   if (!o.summary.empty()) {
     json expected = to_json(s);
     expected["campaign_sha256"] = header.at("campaign_sha256");
