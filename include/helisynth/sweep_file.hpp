@@ -41,7 +41,7 @@ struct SweepHeader {
 /// A header with "kind": "campaign" is read by read_campaign_header instead.
 SweepHeader read_sweep_header(const nlohmann::json& header, const std::string& where,
                               std::size_t max_points = kDefaultMaxPoints);
-/// A campaign's header (campaign_file.cpp): "helisynth_campaign" 1, "kind" "campaign", a
+/// A campaign's header (campaign.hpp): "helisynth_campaign" 1, "kind" "campaign", a
 /// "campaign_sha256" of 64 hex digits, "problem_sha256" a string, "points" in [0, max_points],
 /// "keys" a non-empty array, "shard" [I, N] with I < N.
 SweepHeader read_campaign_header(const nlohmann::json& header, const std::string& where,

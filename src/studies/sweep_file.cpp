@@ -15,8 +15,9 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void bad_field(const std::string& where, const std::string& field, const std::string& what) {
-  throw InputError("", where + ": sweep header field \"" + field + "\": " + what);
+[[noreturn]] void bad_field(const std::string& where, const std::string& field, const std::string& what,
+                            const char* kind = "sweep") {
+  throw InputError("", where + ": " + kind + " header field \"" + field + "\": " + what);
 }
 
 const json& field(const json& header, const std::string& name, const std::string& where) {
@@ -108,6 +109,23 @@ SweepHeader read_sweep_header(const json& header, const std::string& where, std:
   }
   if (!field(header, "replay", where).is_boolean()) bad_field(where, "replay", "expected true or false");
   integer_field(header, "warm_block", where, 1, SIZE_MAX);
+  read_shard_field(header, where, h);
+  return h;
+}
+
+SweepHeader read_campaign_header(const json& header, const std::string& where, std::size_t max_points) {
+  SweepHeader h;
+  h.kind = "campaign";
+  h.document = header;
+  if (field(header, "helisynth_campaign", where) != 1) bad_field(where, "helisynth_campaign", "expected 1", "campaign");
+  const json& digest = field(header, "campaign_sha256", where);
+  if (!is_hex_digest(digest)) bad_field(where, "campaign_sha256", "expected 64 hex digits, got " + shown(digest), "campaign");
+  h.sweep_sha256 = digest.get<std::string>();
+  if (!field(header, "problem_sha256", where).is_string()) bad_field(where, "problem_sha256", "expected a string", "campaign");
+  h.points = integer_field(header, "points", where, 1, max_points);
+  if (!count_of(field(header, "seed", where))) bad_field(where, "seed", "expected an integer >= 0", "campaign");
+  const json& keys = field(header, "keys", where);
+  if (!keys.is_array() || keys.empty()) bad_field(where, "keys", "expected a non-empty array of {key, lo, hi}", "campaign");
   read_shard_field(header, where, h);
   return h;
 }
