@@ -199,7 +199,11 @@ TEST_F(CampaignCli, ExitCodesAndTheSampleCountFromAProbability) {
                                 " --uncertain scenario.initial_state.0=5.8:5.2 --samples 2 --seed 1",
                                 " --uncertain scenario.initial_state.0=5.2:5.8 --samples 2",
                                 " --uncertain scenario.initial_state.0=5.2:5.8 --samples 2 --probability 0.1 --seed 1",
-                                " --uncertain scenario.initial_state.0=5.2:5.8 --probability 0.1 --seed 1"}) {
+                                " --uncertain scenario.initial_state.0=5.2:5.8 --probability 0.1 --seed 1",
+                                " --uncertain scenario.initial_state.0=5.2:5.8 --samples 2 --seed -1",
+                                " --uncertain scenario.initial_state.0=5.2:5.8 --samples 2 --seed 18446744073709551616",
+                                " --uncertain scenario.initial_state.0=5.2:5.8 --samples 0 --seed 1",
+                                " --uncertain scenario.initial_state.0=5.2:5.8 --samples 2 --seed 1 --confidence 1.5"}) {
     r = run("clear " + path("p.json") + bad + " -o " + path("bad.jsonl"));
     EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
     EXPECT_EQ(lines(r.err).size(), 1u) << r.err;

@@ -387,6 +387,41 @@ def test_envelope2d_real(binary, tmp):
               f"envelope: {s['records']} rate scales, area {s['area']:.6g} == {area:.6g} from the records")
 
 
+def test_plot_campaign(binary, tmp):
+    """A campaign with violations (h(0) below hd - kb1_h: Assumption 1 fails) and its worst case."""
+    with open(os.path.join(ROOT, "problems", "paper-gains-replay.json")) as f:
+        doc = json.load(f)
+    doc["scenario"].update({"horizon": 2, "step": 0.01, "initial_state": [5.5, 0, 0, 0, 0, 0, 0, 0]})
+    doc["scenario"]["reference"][1:] = [{}, {}, {}]
+    problem = os.path.join(tmp, "campaign-problem.json")
+    with open(problem, "w") as f:
+        json.dump(doc, f)
+    jsonl = os.path.join(tmp, "campaign.jsonl")
+    box = ["--uncertain", "scenario.initial_state.0=4.6:5.4", "--seed", "22"]
+    r = run([binary, "clear", problem, *box, "--samples", "8", "-q", "-o", jsonl])
+    check(r.returncode == 1, f"clear with violations exits 1 (got {r.returncode}: {r.stderr.strip()})")
+    worst = os.path.join(tmp, "campaign-worst.json")
+    r = run([binary, "clear", problem, *box, "--worst-case", "direct-l", "--evals", "20", "-q", "-o", worst])
+    csv_path = os.path.join(tmp, "campaign-worst.csv")
+    run([binary, "simulate", worst, "--csv", csv_path, "-q"])
+    out = os.path.join(tmp, "campaign-plots")
+    os.makedirs(out, exist_ok=True)
+    r = script("plot_campaign.py", jsonl, "--worst", csv_path, "--out", out)
+    check(r.returncode == 0, f"plot_campaign.py exits 0 ({r.stderr.strip()})")
+    records = raw_records(jsonl)
+    finite = [x["worst_ratio"] for x in records if x["worst_ratio"] is not None]
+    above = sum(1 for v in finite if v >= 1)
+    # Hand count: h0 <= 5 is |e1_h(0)| >= kb1_h = 1.
+    hand = sum(1 for x in records if x["values"]["scenario.initial_state.0"] <= 5.0)
+    check(above == hand > 0, f"campaign: {above} ratios >= 1, {hand} samples with h0 <= 5")
+    check(f"{len(finite)} finite ratios, {above} >= 1, {len(records) - len(finite)} infinite" in r.stdout,
+          f"plot_campaign.py says what it drew: {r.stdout.strip()}")
+    for name in ("campaign-histogram.png", "campaign-worst.png"):
+        check(not_blank(os.path.join(out, name)), f"{name} is a picture")
+    r = script("plot_campaign.py", problem)
+    check(r.returncode == 2 and "campaign header" in r.stderr, "plot_campaign.py refuses a file that is not a campaign")
+
+
 def main():
     if len(sys.argv) != 2 or not os.access(sys.argv[1], os.X_OK):
         print("usage: test_plots.py PATH/TO/helisynth", file=sys.stderr)
@@ -401,6 +436,7 @@ def main():
         test_plot_envelope(binary, tmp)
         test_plot_envelope2d(tmp)
         test_envelope2d_real(binary, tmp)
+        test_plot_campaign(binary, tmp)
     finally:
         if failures:
             print(f"{len(failures)} FAILED; files kept in {tmp}")

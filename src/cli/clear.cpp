@@ -4,6 +4,7 @@
 // for the worst point of the box, written as a problem file that simulate replays.
 #include <unistd.h>
 
+#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -32,7 +33,7 @@ struct ClearOptions {
   std::vector<std::string> uncertain;
   std::optional<std::size_t> samples;
   std::optional<double> probability, confidence, beta;
-  std::optional<std::uint64_t> seed;
+  std::string seed;  // digits: parsed here (CLI11 would wrap -1 and saturate 2^64)
   unsigned jobs = 0;  // 0: every hardware thread
   std::string shard;
   bool resume = false;
@@ -45,15 +46,29 @@ struct ClearOptions {
   bool quiet = false;
 };
 
+std::uint64_t parse_seed(const std::string& text) {
+  std::uint64_t seed = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, seed);
+  if (text.empty() || ec != std::errc() || ptr != end || text.find_first_not_of("0123456789") != std::string::npos) {
+    throw InputError("", "--seed '" + text.substr(0, 30) + "': expected a decimal integer in [0, 2^64)");
+  }
+  return seed;
+}
+
 CampaignOptions campaign_options(const ClearOptions& o) {
-  if (!o.seed) throw InputError("", "clear: --seed S is required (the draws are reproducible from it)");
+  if (o.seed.empty()) throw InputError("", "clear: --seed S is required (the draws are reproducible from it)");
   if (o.confidence && o.beta) throw InputError("", "clear: give --confidence C or --beta B, not both");
   CampaignOptions c;
-  c.seed = *o.seed;
+  c.seed = parse_seed(o.seed);
   c.beta = o.beta ? *o.beta : o.confidence ? 1.0 - *o.confidence : 0.05;
   if (o.confidence && !(*o.confidence > 0.0 && *o.confidence < 1.0)) {
     throw InputError("", "--confidence must be in (0, 1)");
   }
+  if (o.worst_case && (o.samples || o.probability)) {
+    throw InputError("", "--worst-case searches the box with --evals replays: --samples and --probability do not apply");
+  }
+  if (o.samples && *o.samples < 1) throw InputError("", "--samples must be at least 1");
   if (!o.worst_case) {
     if (o.samples.has_value() == o.probability.has_value()) {
       throw InputError("", "clear: give --samples N, or --probability P with --confidence C (or --beta B)");
@@ -186,7 +201,7 @@ void setup_clear(CLI::App& app, Runner& run) {
                   "every element; draws are numbered over the options in this order")
       ->required()
       ->allow_extra_args(false);
-  sub->add_option("--samples", o->samples, "N, the number of samples")->check(CLI::PositiveNumber);
+  sub->add_option("--samples", o->samples, "N, the number of samples");
   sub->add_option("--probability", o->probability,
                   "P: draw the N whose zero violations bound the violation probability by P (with --confidence)");
   sub->add_option("--confidence", o->confidence, "C = 1 - beta of the bound (default 0.95)");
