@@ -57,7 +57,7 @@ def check_files_named():
 def check_includes():
     rules = [  # (include pattern, folders or files allowed)
         (r"#include\s*<(Ip[A-Za-z]*\.hpp|IpoptConfig\.h|HSLLoader\.h)>", ("src/solver/ipopt/",)),
-        (r"#include\s*<nlopt", ("src/studies/nlopt_tune.cpp",)),
+        (r"#include\s*<nlopt", ("src/studies/nlopt_tune.cpp", "src/studies/campaign_worst.cpp")),
         (r"#include\s*<openssl/", ("src/formats/sha256.cpp",)),
         (r"#include\s*<valijson/", ("src/formats/json_schema", "src/formats/schema_messages.cpp",
                                    "src/formats/problem.cpp")),
