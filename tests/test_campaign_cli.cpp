@@ -24,18 +24,15 @@
 #include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/problem_edit.hpp"
+#include "support/cli.hpp"
 
 namespace helisynth {
 namespace {
 
 using nlohmann::json;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::CliRun;
+using test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
@@ -46,14 +43,9 @@ std::vector<std::string> lines(const std::string& text) {
   return out;
 }
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
 // The published gains' problem on a 2 s horizon, the attitude at its reference: fast replays.
 json small_problem() {
-  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/paper-gains-replay.json");
+  std::ifstream in(test::source_path("problems/paper-gains-replay.json"));
   json doc = json::parse(in);
   doc["scenario"]["horizon"] = 2;
   doc["scenario"]["step"] = 0.01;
@@ -62,28 +54,12 @@ json small_problem() {
   return doc;
 }
 
-class CampaignCli : public ::testing::Test {
+class CampaignCli : public test::CliTest {
  protected:
   void SetUp() override {
-    dir_ = ::testing::TempDir() + "helisynth_campaign_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    ASSERT_TRUE(std::filesystem::create_directories(dir_));
-    std::ofstream(path("p.json")) << small_problem().dump(2);
+    test::CliTest::SetUp();
+    write("p.json", small_problem());
   }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  CliRun run(const std::string& args) const {
-    const std::string cmd = std::string(HELISYNTH_BINARY) + " " + args + " >'" + path("stdout") + "' 2>'" +
-                            path("stderr") + "'";
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
-  }
-  std::string dir_;
 };
 
 const std::string kKeys = " --uncertain scenario.initial_state.0=5.2:5.8 --uncertain scenario.initial_state.1=-0.05:0.05";
@@ -269,7 +245,7 @@ TEST_F(CampaignCli, VerifyRejectsEditedRecordsHeadersSummariesAndDraws) {
 }
 
 TEST_F(CampaignCli, ACertificatesGainsAndIntegrationAreWhatEachSampleReplays) {
-  std::ifstream in(std::string(HELISYNTH_SOURCE_DIR) + "/problems/near-hover.json");
+  std::ifstream in(test::source_path("problems/near-hover.json"));
   json doc = json::parse(in);
   doc["scenario"]["horizon"] = 2;
   std::ofstream(path("nh.json")) << doc.dump(2);
