@@ -43,6 +43,12 @@ add_test(NAME docs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:helisynth>)
 set_tests_properties(docs PROPERTIES TIMEOUT 600)
 
+# The campaign reference data (tests/data/reference_campaign.json) is what
+# scripts/reference_campaign.py computes (scipy, and pure-Python integers and floats).
+add_test(NAME campaign_reference
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/reference_campaign.py --check)
+set_tests_properties(campaign_reference PROPERTIES TIMEOUT 120)
+
 # The layers of src/ as docs/ARCHITECTURE.md names them, and the Newton-engine option (issue 20).
 add_test(NAME layout COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.py)
 set_tests_properties(layout PROPERTIES TIMEOUT 600)
