@@ -56,6 +56,59 @@ void check_reported_infeasible(const Certificate& cert, const LmiParams& params,
                       : bad);
 }
 
+namespace {
+
+// Rounding of forming F_k0 from the problem's decimal numbers (build_lmi): an entry of F_k0
+// is a single term (a fixed eps, 1, min_i or -max_i) or the sum of two (M1 eps3 + M1 eps4 and
+// M2 eps3 + M2 eps4 on the Pi11 and Pi22 diagonals); each term is a product of at most two
+// numbers read from decimal text, so every term meets at most 4 roundings and
+// |fl - exact| <= gamma_4 sum |terms|. The terms of one entry have one sign (M1, M2 >= 0 and
+// eps > 0 by the schema), so sum |terms| = |exact| <= |fl| / (1 - gamma_4), and gamma_5 |fl|
+// bounds the error; one eta per entry covers a product that underflows. The coefficients of
+// F_ki are exact small integers or M1, M2 as read (one rounding, at most one addition when
+// entries are merged): gamma_2 relative. The sound form adds eps7 delta^2 + eps8 delta^2 to
+// Pi22's diagonal (4 terms, 3 additions, a term of 4 roundings: eps and delta read, delta *
+// delta, the product): gamma_7 of |exact| <= |fl| / (1 - gamma_7), covered by gamma_9; its
+// coefficients delta^2 and a decay rate's 2 alpha have two roundings: gamma_3 covers all.
+std::vector<MatrixXd> f0_error_bounds(const Lmi& lmi, const LmiParams& params) {
+  std::vector<MatrixXd> F0_error;
+  const bool longer = params.form == LmiForm::Sound || params.decay_rate != 0.0;
+  const double g5 = gamma_up(longer ? 9 : 5);
+  for (const AffineBlock& b : lmi.blocks) {
+    MatrixXd e(b.size, b.size);
+    for (Index j = 0; j < b.size; ++j)
+      for (Index i = 0; i < b.size; ++i)
+        e(i, j) = b.F0(i, j) == 0.0 ? 0.0 : next_up(next_up(g5 * std::fabs(b.F0(i, j))) + kEta);
+    F0_error.push_back(std::move(e));
+  }
+  return F0_error;
+}
+
+// With the polytopic bound the vertex blocks' coefficients include the entries of D_v,
+// fl(a_i * rate), each stored unmerged (no other coefficient of the same variable lands on
+// the same entry: the diagonal of D_v is zero) or doubled exactly; their relative error is
+// at most D_error / |D|. A D_v entry computed as 0 with a non-zero error bound (a_i
+// cancelling to 0 in floating point) has no relative bound: the proof is then refused.
+// Empty `degenerate` unless such an entry exists (then it names the vertex).
+double coefficient_rtol_bound(const LmiParams& params, std::string& degenerate) {
+  const bool longer = params.form == LmiForm::Sound || params.decay_rate != 0.0;
+  double coefficient_rtol = gamma_up(longer ? 3 : 2);
+  for (const RateVertex& v : rate_vertices(params)) {
+    for (Index j = 0; j < 4; ++j)
+      for (Index i = 0; i < 4; ++i) {
+        if (v.D_error(i, j) == 0.0) continue;
+        if (v.D(i, j) == 0.0) {
+          degenerate = v.name;
+          continue;
+        }
+        coefficient_rtol = std::max(coefficient_rtol, div_up(v.D_error(i, j), std::fabs(v.D(i, j))));
+      }
+  }
+  return coefficient_rtol;
+}
+
+}  // namespace
+
 std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& params, Checks& out) {
   const Lmi lmi = build_lmi(params);
   if (cert.dual.empty()) {
@@ -88,46 +141,9 @@ std::optional<DualProof> check_dual(const Certificate& cert, const LmiParams& pa
     asymmetry = std::max(asymmetry, (z.Z - z.Z.transpose()).cwiseAbs().maxCoeff());
     Z.push_back(sym);
   }
-  // Rounding of forming F_k0 from the problem's decimal numbers (build_lmi): an entry of F_k0
-  // is a single term (a fixed eps, 1, min_i or -max_i) or the sum of two (M1 eps3 + M1 eps4 and
-  // M2 eps3 + M2 eps4 on the Pi11 and Pi22 diagonals); each term is a product of at most two
-  // numbers read from decimal text, so every term meets at most 4 roundings and
-  // |fl - exact| <= gamma_4 sum |terms|. The terms of one entry have one sign (M1, M2 >= 0 and
-  // eps > 0 by the schema), so sum |terms| = |exact| <= |fl| / (1 - gamma_4), and gamma_5 |fl|
-  // bounds the error; one eta per entry covers a product that underflows. The coefficients of
-  // F_ki are exact small integers or M1, M2 as read (one rounding, at most one addition when
-  // entries are merged): gamma_2 relative. The sound form adds eps7 delta^2 + eps8 delta^2 to
-  // Pi22's diagonal (4 terms, 3 additions, a term of 4 roundings: eps and delta read, delta *
-  // delta, the product): gamma_7 of |exact| <= |fl| / (1 - gamma_7), covered by gamma_9; its
-  // coefficients delta^2 and a decay rate's 2 alpha have two roundings: gamma_3 covers all.
-  std::vector<MatrixXd> F0_error;
-  const bool longer = params.form == LmiForm::Sound || params.decay_rate != 0.0;
-  const double g5 = gamma_up(longer ? 9 : 5);
-  for (const AffineBlock& b : lmi.blocks) {
-    MatrixXd e(b.size, b.size);
-    for (Index j = 0; j < b.size; ++j)
-      for (Index i = 0; i < b.size; ++i)
-        e(i, j) = b.F0(i, j) == 0.0 ? 0.0 : next_up(next_up(g5 * std::fabs(b.F0(i, j))) + kEta);
-    F0_error.push_back(std::move(e));
-  }
-  // With the polytopic bound the vertex blocks' coefficients include the entries of D_v,
-  // fl(a_i * rate), each stored unmerged (no other coefficient of the same variable lands on
-  // the same entry: the diagonal of D_v is zero) or doubled exactly; their relative error is
-  // at most D_error / |D|. A D_v entry computed as 0 with a non-zero error bound (a_i
-  // cancelling to 0 in floating point) has no relative bound: the proof is then refused.
-  double coefficient_rtol = gamma_up(longer ? 3 : 2);
+  const std::vector<MatrixXd> F0_error = f0_error_bounds(lmi, params);
   std::string degenerate;
-  for (const RateVertex& v : rate_vertices(params)) {
-    for (Index j = 0; j < 4; ++j)
-      for (Index i = 0; i < 4; ++i) {
-        if (v.D_error(i, j) == 0.0) continue;
-        if (v.D(i, j) == 0.0) {
-          degenerate = v.name;
-          continue;
-        }
-        coefficient_rtol = std::max(coefficient_rtol, div_up(v.D_error(i, j), std::fabs(v.D(i, j))));
-      }
-  }
+  const double coefficient_rtol = coefficient_rtol_bound(params, degenerate);
   if (!degenerate.empty()) {
     out.add("dual", false, "infeasibility not proven: a coefficient a_i of the airframe rounds to 0 in floating "
             "point, so the vertex blocks' data error (at " + degenerate + ") has no relative bound");
