@@ -3,12 +3,15 @@
 // Each re-checks the type it relies on (so that no nlohmann type_error escapes whatever the
 // schema says) and throws InputError at the value's JSON pointer.
 #include <cstddef>
+#include <optional>
 #include <string>
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
 #include "formats/json_text.hpp"
+#include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "helisynth/problem.hpp"
 
 namespace helisynth::detail {
@@ -42,5 +45,22 @@ ActuatorLimits read_actuator_limits(const nlohmann::json& value, const std::stri
 PlantParams read_plant(const nlohmann::json& value, const std::string& path);
 /// scenario.disturbance {force, torque}: finite, each defaulting to 0.
 Disturbance read_disturbance(const nlohmann::json& value, const std::string& path);
+
+/// An enum-valued string, looked up in the enum's name table (helisynth/json.hpp).
+template <typename E>
+E choice(const nlohmann::json& value, const std::string& path) {
+  if (value.is_string()) {
+    if (const std::optional<E> e = enum_from_name<E>(value.get_ref<const std::string&>())) return *e;
+  }
+  throw InputError(path, "expected one of " + enum_name_list<E>() + "; got " + describe(value));
+}
+
+/// The controller section (problem_scenario.cpp).
+ControllerParams read_controller(const nlohmann::json& value, const std::string& path);
+/// The scenario section: reference, initial state inside the plant's domain, observer start,
+/// horizon and step (at most 1e8 steps), plant and disturbance.
+Scenario read_scenario(const nlohmann::json& value, const std::string& path);
+/// The problem's fixed gains, two n x n matrices.
+Gains read_gains(const nlohmann::json& value, int n, const std::string& path);
 
 }  // namespace helisynth::detail
