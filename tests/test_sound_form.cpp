@@ -464,7 +464,7 @@ TEST(SoundReference, TStarOfEveryCaseReducedAndFull) {
   int checked = 0;
   const json forms = reference_forms();
   for (const json& c : forms.at("cases")) {
-    if (is_polytopic(c.at("problem"))) continue;  // issue 15
+    if (is_polytopic(c.at("problem"))) continue;  // tests/test_polytopic.cpp
     const Problem problem = problem_from_json(c.at("problem"));
     const Lmi lmi = build_lmi(problem.lmi);
     const double expected = c.at("t_star").get<double>();
@@ -487,7 +487,7 @@ TEST(SoundReference, LargestScaleBracketsTheReferenceFrontiers) {
   int checked = 0;
   const json forms = reference_forms();
   for (const json& f : forms.at("frontiers")) {
-    if (f.at("rate_bound") != "norm") continue;  // issue 15
+    if (f.at("rate_bound") != "norm") continue;  // polytopic: tests/test_polytopic.cpp
     json doc = {{"airframe", paper_airframe()}, {"lmi", {{"epsilon", f.at("eps")}, {"form", f.at("form")}}}};
     std::string key;
     double base = 0.0;

@@ -121,10 +121,7 @@ std::string form_line(const LmiParams& p) {
   }
   if (p.rate_bound == RateBound::Polytopic) {
     line << "  rate bound: polytopic (MODEL.md 4c): 64 vertex blocks, eps3 and eps4 unused; solved in full "
-            "(D_v couples the channels: no n = 1 symmetry reduction)\n"
-            "  warning: the barrier solver does not yet converge on the polytopic blocks (issue 15): expect\n"
-            "  'inaccurate' (exit 3); the LMI and its verification are in place, an external solver's point can be\n"
-            "  brought in with helisynth import\n";
+            "(D_v couples the channels: no n = 1 symmetry reduction), phase 1 by the primal-dual method\n";
   }
   if (p.decay_rate > 0.0) line << "  decay rate alpha = " << p.decay_rate << " (V3' <= -2 alpha V3 is required)\n";
   return line.str();

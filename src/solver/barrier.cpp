@@ -212,6 +212,13 @@ void BarrierFunction::ensure_inverses() {
   have_inverses_ = true;
 }
 
+void BarrierFunction::set_inverses(std::vector<Eigen::MatrixXd> G) {
+  for (auto& W : G) W = (0.5 * (W + W.transpose())).eval();  // exactly symmetric, as ensure_inverses keeps them
+  W_ = std::move(G);
+  have_inverses_ = true;
+  have_gradient_ = have_hessian_ = false;
+}
+
 std::vector<Eigen::MatrixXd> BarrierFunction::inverses() const {
   std::vector<Eigen::MatrixXd> out;
   for (std::size_t k = 0; k < lmi_.blocks.size(); ++k) {

@@ -67,6 +67,11 @@ class BarrierFunction {
   const Eigen::MatrixXd& hessian();
   /// S_k^-1 of every block at the last evaluated z.
   std::vector<Eigen::MatrixXd> inverses() const;
+  /// Until the next evaluate(): gradient() and hessian() use the symmetric G_k in place of
+  /// S_k^-1, i.e. c + mu sum_k w_k tr(G_k F_ki) and mu sum_k w_k tr(G_k F_ki G_k F_kj) (with
+  /// the t entries as for S_k^-1). With G_k = Z_k this is the dual residual, with the
+  /// Nesterov-Todd scaling points it is the primal-dual Schur matrix (primal_dual.cpp).
+  void set_inverses(std::vector<Eigen::MatrixXd> G);
   /// Number of blocks whose Hessian is assembled from Kronecker products (the others go
   /// entry by entry); for tests.
   int kronecker_blocks() const;

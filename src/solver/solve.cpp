@@ -19,6 +19,8 @@
 #include "solver/ipopt/dense_linear_solver.hpp"
 #include "helisynth/json.hpp"
 #include "formats/format.hpp"
+#include "solver/primal_dual.hpp"
+#include "solver/recession.hpp"
 #include "solver/reduce.hpp"
 
 namespace helisynth {
@@ -384,11 +386,21 @@ std::vector<DualBlock> project_dual(const Lmi& lmi, const std::vector<DualBlock>
 // rounding floor, which caps the radius c0 / sum |r_i|. So also centre tightly at the mu
 // whose gap is half of t*, where S_k is well conditioned and c0 ~ t*/2 > 0, project that Z
 // onto the equality constraints, and keep whichever candidate certifies the larger radius.
+// `extra` are further candidates (the primal-dual method's Z_k), kept or projected likewise.
 std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lmi& lmi, const PathOutcome& p1,
-                                          const SolverSettings& s) {
+                                          const SolverSettings& s, const std::vector<std::vector<DualBlock>>& extra = {}) {
   BarrierFunction last(lmi, BarrierMode::Feasibility, p1.mu, 0.0, lmi.params.radius);
   std::vector<DualBlock> best = dual_at(lmi, last, p1.z);
   double best_radius = radius_estimate(lmi, best);
+  for (const auto& e : extra) {
+    for (const auto& candidate : {e, project_dual(lmi, e)}) {
+      const double radius = radius_estimate(lmi, candidate);
+      if (radius > best_radius) {
+        best_radius = radius;
+        best = candidate;
+      }
+    }
+  }
   // Re-centre tightly from the path's own (loose) centre at the largest mu with gap <= t*/2:
   // it is already near that centre, so this takes a Newton step or two.
   const double t = p1.z[p1.z.size() - 1];
@@ -439,27 +451,70 @@ Eigen::VectorXd warm_point(const Lmi& lmi, const WarmStart& w) {
   return z;
 }
 
+// The cold phase-1 start: initial_point lifted to t = lambda_max + 1, with every recession
+// coordinate (recession.hpp; none for the norm rate bound) moved to the barrier's minimum
+// along it, where each centre of the path has it.
+Eigen::VectorXd cold_start(const Lmi& lmi, double t_shift = 1.0) {
+  Eigen::VectorXd z = lift_t(lmi, initial_point(lmi), t_shift);
+  const auto coords = detail::recession_coordinates(lmi);
+  if (!coords.empty()) detail::place_recession_coordinates(lmi, coords, z);
+  return z;
+}
+
+// Phase 1 by the primal-dual method (primal_dual.hpp: the polytopic rate bound's 64 vertex
+// blocks, where the barrier path crawls), as a path outcome; `duals` gets its
+// dual candidates (primal_dual.hpp's early ones and the last).
+PathOutcome primal_dual_path(const Lmi& lmi, const SolverSettings& s, std::vector<std::vector<DualBlock>>& duals) {
+  detail::PrimalDualSettings ps;
+  ps.gap_tol = s.gap_tol;
+  // t 100 above lambda_max: a start deeper inside every relaxed block, measured on
+  // polytopic-0.5.json: 23 iterations instead of 28 (1: 28, 10: 26, 1000: 22).
+  const detail::PrimalDualOutcome r = detail::primal_dual_feasibility(lmi, cold_start(lmi, 100.0), ps);
+  PathOutcome out;
+  out.z = r.z;
+  out.mu = r.mu;
+  out.gap = r.gap;
+  out.outer = out.newton = r.iterations;
+  out.ok = r.ok;
+  out.failure = r.iterations >= ps.max_iterations ? SolveReason::IterationLimit : SolveReason::NumericalFailure;
+  out.message = r.message;
+  out.centres = r.path;
+  duals.clear();
+  std::vector<std::vector<Eigen::MatrixXd>> all = r.early_duals;
+  all.push_back(r.Z);
+  for (const auto& Z : all) {
+    if (Z.size() != lmi.blocks.size()) continue;
+    duals.emplace_back();
+    for (std::size_t k = 0; k < Z.size(); ++k) duals.back().push_back({lmi.blocks[k].name, Z[k]});
+  }
+  return out;
+}
+
 // The solve proper, on whatever system it is given (full, or a weighted reduction).
 SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettings& settings,
                          const WarmStart* warm = nullptr) {
   SolveResult res;
   res.objective = objective;
   res.info.engine = detail::newton_engine_name(settings.linear_solver);
+  const bool primal_dual = lmi.params.rate_bound == RateBound::Polytopic;
 
   // Phase 1, feasp: minimise t over (x, t).
-  Eigen::VectorXd z0 = warm ? warm_point(lmi, *warm) : Eigen::VectorXd();
+  Eigen::VectorXd z0 = warm && !primal_dual ? warm_point(lmi, *warm) : Eigen::VectorXd();
   res.info.warm_started = z0.size() > 0;
   const double mu_start = res.info.warm_started ? warm->mu : 0.0;
-  if (!res.info.warm_started) z0 = lift_t(lmi, initial_point(lmi), 1.0);
+  if (!res.info.warm_started && !primal_dual) z0 = cold_start(lmi);
 
   detail::NewtonEngine engine(settings.verbose, settings.linear_solver);
-  PathOutcome p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
+  std::vector<std::vector<DualBlock>> pd_duals;
+  PathOutcome p1 = primal_dual ? primal_dual_path(lmi, settings, pd_duals)
+                               : follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, z0, settings, mu_start);
+  if (primal_dual) res.info.engine = detail::kPrimalDualEngineName;
   if (res.info.warm_started && !p1.ok) {
     // A start too far from the new centre at that mu: the cold start decides (and the
     // iterations of both count).
     const int spent = p1.newton;
     const int outer = p1.outer;
-    p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, lift_t(lmi, initial_point(lmi), 1.0), settings);
+    p1 = follow_path(engine, lmi, BarrierMode::Feasibility, 0.0, cold_start(lmi), settings);
     p1.newton += spent;
     p1.outer += outer;
     res.info.warm_started = false;
@@ -483,7 +538,7 @@ SolveResult solve_system(const Lmi& lmi, Objective objective, const SolverSettin
   } else if (res.t_lower > 0.0 && p1.ok) {
     res.status = SolveStatus::Infeasible;
     res.info.reason = SolveReason::Decided;
-    res.dual = infeasibility_dual(engine, lmi, p1, settings);
+    res.dual = infeasibility_dual(engine, lmi, p1, settings, pd_duals);
   } else {
     res.status = SolveStatus::Inaccurate;
     res.info.reason = p1.ok ? SolveReason::GapTooWide : p1.failure;
