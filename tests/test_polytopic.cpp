@@ -378,7 +378,8 @@ TEST(PolytopicVerify, HonestCertificatesAreValid) {
 
   const json& bad = infeasible_certificate();
   EXPECT_EQ(bad["status"], "infeasible");
-  EXPECT_EQ(bad["dual"]["blocks"].size(), 64u + 6u);
+  // 64 M, P, P1-eps5, P3-eps6, gamma and the four bounds of the free eps5, eps6 (counted by hand)
+  EXPECT_EQ(bad["dual"]["blocks"].size(), 64u + 4u + 4u);
   const Verdict w = verify_json(bad);
   EXPECT_TRUE(w.valid) << failed_checks(w);
 }
