@@ -99,7 +99,8 @@ TEST(CampaignBound, SpecialCasesAndBadInput) {
 
 TEST(CampaignSampleCount, MatchesTheReferenceAndModelsWorkedExample) {
   EXPECT_EQ(samples_for(1e-3, 1e-6), 13809u);  // MODEL.md section 8
-  for (const json& c : reference()["sample_counts"]) {
+  const json ref = reference();  // named: a range-for over reference()[...] would dangle
+  for (const json& c : ref["sample_counts"]) {
     EXPECT_EQ(samples_for(c["p"], c["beta"]), c["N"].get<std::size_t>());
     // N samples without a violation give a bound of at most p, N - 1 do not.
     const std::size_t N = c["N"];
