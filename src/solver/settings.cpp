@@ -6,6 +6,7 @@
 
 #include "formats/format.hpp"
 #include "helisynth/error.hpp"
+#include "helisynth/json.hpp"
 #include "helisynth/solve.hpp"
 #include "solver/newton_engine.hpp"
 
@@ -34,24 +35,25 @@ void validate(const SolverSettings& s) {
   require_positive("newton.tol", s.newton.tol);
 }
 
+// The stop reasons' names, in the project's one name-table mechanism (helisynth/json.hpp).
+template <>
+struct EnumNames<detail::NewtonStop> {
+  static constexpr std::array<std::pair<detail::NewtonStop, const char*>, 9> table{{
+      {detail::NewtonStop::Centred, "centred"},
+      {detail::NewtonStop::Acceptable, "acceptable"},
+      {detail::NewtonStop::TinyStep, "tiny-step"},
+      {detail::NewtonStop::IterationLimit, "iteration-limit"},
+      {detail::NewtonStop::Diverging, "diverging"},
+      {detail::NewtonStop::StepFailure, "step-failure"},
+      {detail::NewtonStop::LineSearchFailure, "line-search-failure"},
+      {detail::NewtonStop::NonFinite, "non-finite"},
+      {detail::NewtonStop::EngineFailure, "engine-failure"},
+  }};
+};
+
 namespace detail {
 
-const char* to_string(NewtonStop s) {
-  static constexpr std::array<std::pair<NewtonStop, const char*>, 9> kNames{{
-      {NewtonStop::Centred, "centred"},
-      {NewtonStop::Acceptable, "acceptable"},
-      {NewtonStop::TinyStep, "tiny-step"},
-      {NewtonStop::IterationLimit, "iteration-limit"},
-      {NewtonStop::Diverging, "diverging"},
-      {NewtonStop::StepFailure, "step-failure"},
-      {NewtonStop::LineSearchFailure, "line-search-failure"},
-      {NewtonStop::NonFinite, "non-finite"},
-      {NewtonStop::EngineFailure, "engine-failure"},
-  }};
-  for (const auto& [value, name] : kNames)
-    if (value == s) return name;
-  return "unknown";
-}
+const char* to_string(NewtonStop s) { return enum_name(s); }
 
 }  // namespace detail
 }  // namespace helisynth
