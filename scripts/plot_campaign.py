@@ -21,6 +21,7 @@ import json
 import math
 import os
 import sys
+import textwrap
 
 import matplotlib
 
@@ -61,9 +62,10 @@ def histogram(header, records, out):
     if finite:
         ax.hist(finite, bins=max(10, min(60, int(math.sqrt(len(finite))) * 2)), color="tab:blue")
     ax.axvline(1.0, color="tab:red", ls="--", lw=1.5, label="1: a constraint reached")
-    keys = ", ".join(k["key"] for k in header.get("keys", []))
+    # The keys wrapped at the figure's width (a campaign of 8 keys used to run off the edge).
+    keys = textwrap.fill(", ".join(k["key"] for k in header.get("keys", [])), width=95)
     ax.set_title(f"{len(records)} samples over {keys}\n{above} with ratio >= 1, {infinite} at +inf (not drawn)",
-                 fontsize=9)
+                 fontsize=8)
     ax.set_xlabel("worst constraint ratio of the replay")
     ax.set_ylabel("samples")
     ax.legend(fontsize=8)

@@ -187,6 +187,35 @@ TEST_F(CampaignCli, ExitCodesAndTheSampleCountFromAProbability) {
   }
 }
 
+// The options clear shares with the other subcommands: --max-input-mb refuses a source file
+// larger than the limit (the file's size is measured here), and a seed is decimal digits in
+// [0, 2^64) for verify --recheck-seed as for clear --seed (CLI11 alone wrapped -1 to 2^64 - 1).
+TEST_F(CampaignCli, InputLimitAndSeedsAreTheCommonOptions) {
+  const double mb = static_cast<double>(std::filesystem::file_size(path("p.json"))) / 1048576.0;
+  const std::string clear = "clear " + path("p.json") + kKeys + " --samples 2 --seed 1 -q -o " + path("c.jsonl");
+  CliRun r = run(clear + " --max-input-mb " + std::to_string(mb * 0.5));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("p.json"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("c.jsonl")));
+  r = run(clear + " --max-input-mb " + std::to_string(mb * 2.0));
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  const std::string verify = "verify --problem " + path("p.json") + " --campaign " + path("c.jsonl");
+  r = run(verify + " --max-input-mb " + std::to_string(mb * 0.5));
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  for (const std::string bad : {"-1", "18446744073709551616", "1e3"}) {
+    r = run(verify + " --recheck 1 --recheck-seed '" + bad + "'");
+    EXPECT_EQ(r.code, 2) << bad << "\n" << r.out << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+  }
+  r = run(verify + " --recheck 1 --recheck-seed 18446744073709551615");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("--recheck-seed 18446744073709551615"), std::string::npos) << r.err;
+  r = run("verify " + path("p.json") + " --recheck-seed 3");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+}
+
 TEST_F(CampaignCli, AScaledPlantKeyIsOffNominalAndSaysSo) {
   const CliRun r = run("clear " + path("p.json") + " --uncertain scenario.plant.mass=*0.9:1.1 --samples 3 --seed 5 -o " +
                        path("m.jsonl"));

@@ -21,6 +21,7 @@
 #include "helisynth/batch_plan.hpp"
 #include "helisynth/closed_loop.hpp"
 #include "helisynth/json.hpp"
+#include "helisynth/json_io.hpp"
 #include "helisynth/problem.hpp"
 #include "helisynth/verify.hpp"
 
@@ -89,7 +90,7 @@ struct CampaignSource {
 };
 /// Reads a certificate (feasible, with gains) or a problem with gains and fixed eps1, eps2;
 /// InputError naming the file and the field otherwise.
-CampaignSource load_campaign_source(const std::string& path);
+CampaignSource load_campaign_source(const std::string& path, const ReadLimits& limits = {});
 
 struct CampaignOptions {
   std::uint64_t seed = 0;
@@ -230,6 +231,7 @@ struct CampaignCheckOptions {
   std::optional<std::size_t> recheck;  // replay K records chosen by recheck_seed (default: all)
   std::uint64_t recheck_seed = 0;
   std::string summary;  // a --summary FILE to check against the records
+  ReadLimits limits;    // of the certificate or problem file (verify --max-input-mb)
 };
 
 /// Re-derives the campaign in `campaign` from `source` (certificate, or problem with gains) and

@@ -4,7 +4,6 @@
 // for the worst point of the box, written as a problem file that simulate replays.
 #include <unistd.h>
 
-#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -14,6 +13,7 @@
 #include <thread>
 
 #include "cli/batch_output.hpp"
+#include "cli/common_options.hpp"
 #include "cli/commands.hpp"
 #include "formats/format.hpp"
 #include "formats/temp_file_guard.hpp"
@@ -44,23 +44,14 @@ struct ClearOptions {
   std::size_t max_points = kDefaultMaxPoints;
   bool check = false;
   bool quiet = false;
+  double max_input_mb = default_max_input_mb();
 };
-
-std::uint64_t parse_seed(const std::string& text) {
-  std::uint64_t seed = 0;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, seed);
-  if (text.empty() || ec != std::errc() || ptr != end || text.find_first_not_of("0123456789") != std::string::npos) {
-    throw InputError("", "--seed '" + text.substr(0, 30) + "': expected a decimal integer in [0, 2^64)");
-  }
-  return seed;
-}
 
 CampaignOptions campaign_options(const ClearOptions& o) {
   if (o.seed.empty()) throw InputError("", "clear: --seed S is required (the draws are reproducible from it)");
   if (o.confidence && o.beta) throw InputError("", "clear: give --confidence C or --beta B, not both");
   CampaignOptions c;
-  c.seed = parse_seed(o.seed);
+  c.seed = parse_seed(o.seed, "--seed");
   c.beta = o.beta ? *o.beta : o.confidence ? 1.0 - *o.confidence : 0.05;
   if (o.confidence && !(*o.confidence > 0.0 && *o.confidence < 1.0)) {
     throw InputError("", "--confidence must be in (0, 1)");
@@ -125,7 +116,7 @@ CampaignSummary summary_of(const ClearOptions& o, const json& header, const Camp
 
 int run_clear(const ClearOptions& o) {
   detail::check_outputs({{"-o", o.output}, {"--summary", o.summary}}, {{"source", o.source}});
-  const CampaignPlan plan(load_campaign_source(o.source), uncertain_of(o), campaign_options(o));
+  const CampaignPlan plan(load_campaign_source(o.source, input_limits(o.max_input_mb)), uncertain_of(o), campaign_options(o));
   // The nominal problem and the first sample must load: a key or range no sample accepts is
   // a usage error, not a file of error records.
   plan.spec_of(plan.document_at(plan.values(0)));
@@ -223,6 +214,7 @@ void setup_clear(CLI::App& app, Runner& run) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_flag("--check", o->check, "Check the source, keys and options and load sample 0; replay nothing");
+  add_input_limit_option(sub, o->max_input_mb, "a certificate or problem file");
   sub->add_flag("-q,--quiet", o->quiet, "No summary or progress on stderr (errors still print)");
   sub->callback([o, &run]() { run = [o]() { return run_clear(*o); }; });
 }

@@ -1,5 +1,6 @@
 #include "cli/common_options.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -87,6 +88,16 @@ void add_replay_tolerance_options(CLI::App* sub, double& rtol, double& atol, con
     r->each([given](const std::string&) { given("rtol"); });
     a->each([given](const std::string&) { given("atol"); });
   }
+}
+
+std::uint64_t parse_seed(const std::string& text, const std::string& option) {
+  std::uint64_t seed = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, seed);
+  if (text.empty() || ec != std::errc() || ptr != end || text.find_first_not_of("0123456789") != std::string::npos) {
+    throw InputError("", option + " '" + text.substr(0, 30) + "': expected a decimal integer in [0, 2^64)");
+  }
+  return seed;
 }
 
 }  // namespace helisynth::cli

@@ -1,6 +1,7 @@
 #pragma once
 // The options several subcommands share, each defined once: the input-size limit, the solver's
 // options (ranges from validate(SolverSettings)) and the replay's tolerances.
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -29,6 +30,10 @@ void add_solver_options(CLI::App* sub, SolverSettings& s);
 /// prints its range as a 300-digit number.)
 CLI::Validator positive_finite(const std::string& what, double max = 1.7976931348623157e308,
                                const std::string& above = "");
+
+/// A seed option's text (`option`, e.g. "--seed") as an integer in [0, 2^64): decimal digits only
+/// (CLI11 would wrap -1 to 2^64 - 1 and saturate 2^64).
+std::uint64_t parse_seed(const std::string& text, const std::string& option);
 
 /// --rtol and --atol of the replay's step control, with the ranges the integrator accepts;
 /// `given` (optional) is told which of the two the user set ("rtol", "atol").

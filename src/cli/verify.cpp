@@ -42,7 +42,7 @@ struct VerifyCliOptions {
   double max_input_mb = default_max_input_mb();
   std::string campaign;  // --campaign OUT.jsonl: check a clearance campaign instead
   std::optional<std::size_t> recheck;
-  std::optional<std::uint64_t> recheck_seed;
+  std::string recheck_seed;  // digits, parsed by parse_seed (CLI11 would wrap -1)
   std::string summary;
 };
 
@@ -173,7 +173,8 @@ int run_verify_campaign(const VerifyCliOptions& o) {
   const std::string source = o.problem.empty() ? o.certificates[0] : o.problem;
   CampaignCheckOptions options;
   options.recheck = o.recheck;
-  options.recheck_seed = o.recheck_seed ? *o.recheck_seed : std::random_device{}();
+  options.recheck_seed = o.recheck_seed.empty() ? std::random_device{}() : parse_seed(o.recheck_seed, "--recheck-seed");
+  options.limits = input_limits(o.max_input_mb);
   options.summary = o.summary;
   if (o.recheck && !o.quiet) {
     std::cerr << "verify --campaign: rechecking " << *o.recheck << " records chosen by --recheck-seed "
@@ -187,7 +188,9 @@ int run_verify_campaign(const VerifyCliOptions& o) {
 int run_verify(const VerifyCliOptions& o) {
   if (!o.campaign.empty()) return run_verify_campaign(o);
   if (o.certificates.empty()) throw InputError("", "verify: no certificate given");
-  if (o.recheck || !o.summary.empty()) throw InputError("", "--recheck and --summary belong to --campaign");
+  if (o.recheck || !o.recheck_seed.empty() || !o.summary.empty()) {
+    throw InputError("", "--recheck, --recheck-seed and --summary belong to --campaign");
+  }
   std::vector<detail::NamedPath> inputs{{"--problem", o.problem}};
   for (const std::string& file : o.certificates) inputs.push_back({"certificate", file});
   detail::check_outputs({{"--junit", o.junit}}, inputs);

@@ -67,8 +67,8 @@ CampaignSource from_problem(const json& j, const std::string& file) {
 
 }  // namespace
 
-CampaignSource load_campaign_source(const std::string& path) {
-  const json j = read_json_file(path);
+CampaignSource load_campaign_source(const std::string& path, const ReadLimits& limits) {
+  const json j = read_json_file(path, limits);
   CampaignSource s;
   try {
     const bool certificate = j.is_object() && j.contains("format_version") && j.contains("problem_sha256");

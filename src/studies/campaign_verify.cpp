@@ -127,7 +127,7 @@ Verdict verify_campaign(const std::string& source, const std::string& campaign, 
   while (in.next(line)) {
     if (!line.empty()) records.push_back(parse_json_line(line, in));
   }
-  const CampaignPlan plan(load_campaign_source(source), uncertain_from_header(header), options_from_header(header, h));
+  const CampaignPlan plan(load_campaign_source(source, o.limits), uncertain_from_header(header), options_from_header(header, h));
   Verdict v;
   v.status = "campaign of " + std::to_string(h.points) + " samples";
   const std::string header_diff = first_difference(header, plan.header());
