@@ -31,7 +31,7 @@ packages=(
 )
 if [ "$tests" = ON ]; then
   packages+=(
-    libgtest-dev libxml2-utils curl ca-certificates
+    libgtest-dev libxml2-utils curl ca-certificates file
     python3 python3-numpy python3-scipy python3-matplotlib python3-cvxopt python3-yaml python3-sympy
     coinor-csdp sdpa
     slurm-wlm munge parallel

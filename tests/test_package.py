@@ -22,7 +22,7 @@
    asks for are installed here and unpacks the local .deb into a temporary root (after checking
    that its Depends are installed here) instead of installing it; `helisynth` then resolves into
    that root. The verify step must pass on a certificate of the job's problem.
-Exit 77 (ctest: skipped) with a message when cpack, dpkg-deb or python3-yaml is missing.
+Exit 77 (ctest: skipped) with a message when cpack, dpkg-deb, file or python3-yaml is missing.
 """
 import argparse
 import glob
@@ -246,7 +246,8 @@ def main(argv):
         ap.add_argument(a, required=True)
     args = ap.parse_args(argv)
     args.binary, args.build = os.path.abspath(args.binary), os.path.abspath(args.build)
-    for tool in (args.cpack, "dpkg-deb", "dpkg", "readelf", "curl"):
+    # file: CPack runs it before dpkg-shlibdeps (absent from a minimal Debian root).
+    for tool in (args.cpack, "dpkg-deb", "dpkg", "readelf", "curl", "file"):
         if not shutil.which(tool):
             skip("%s is not installed" % tool)
     try:
