@@ -384,6 +384,34 @@ TEST(PolytopicVerify, HonestCertificatesAreValid) {
   EXPECT_TRUE(w.valid) << failed_checks(w);
 }
 
+// Just outside the frontier the primal-dual method's dual blocks of the active vertices lie on
+// the boundary of the cone (lambda_min ~ 1e-16 tr Z_k, below the verifier's Cholesky rounding
+// ~ gamma_33 tr Z_k): synth used to claim "infeasible" at lmi.radius 1e6 with a dual the verifier
+// could not prove positive semidefinite. Whatever synth claims now, verify must accept: an
+// infeasible claim only with a dual the rigorous check proves (t* from reference_forms.json).
+TEST(PolytopicVerify, NearFrontierInfeasibleClaimsAreProvenAtASmallerRadius) {
+  int decided = 0;
+  const json forms = reference_forms();  // named: a range-for over a temporary's member dangles
+  for (const json& c : forms.at("cases")) {
+    const std::string name = c.at("name");
+    if (name.find("polytopic") == std::string::npos || name.find("near_frontier_outside") == std::string::npos) continue;
+    json problem = c.at("problem");
+    problem["lmi"]["radius"] = 1e6;
+    const json cert = to_json(synthesise(problem_from_json(problem)).certificate);
+    EXPECT_NEAR(cert["t"].get<double>(), c.at("t_star").get<double>(), 1e-6) << name;
+    EXPECT_NE(cert["status"], "feasible") << name;
+    if (cert["status"] != "infeasible") {
+      std::printf("  %s: %s (%s)\n", name.c_str(), cert["status"].dump().c_str(), cert["solver"]["message"].dump().c_str());
+      continue;
+    }
+    ++decided;
+    const Verdict v = verify_json(cert);
+    EXPECT_TRUE(v.valid) << name << ": " << failed_checks(v);
+  }
+  // The paper-form case's dual reaches ~2e6 > 1e6 (its estimate before the lift): decided.
+  EXPECT_GE(decided, 1);
+}
+
 TEST(PolytopicVerify, RemovedVertexBlockRejected) {
   json cert = feasible_certificate();
   cert["blocks"].erase(17);

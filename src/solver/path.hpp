@@ -80,6 +80,11 @@ std::vector<DualBlock> infeasibility_dual(detail::NewtonEngine& engine, const Lm
 // meets the ball.
 std::vector<std::pair<int, double>> empty_domain_witness(const Lmi& lmi);
 
+/// Moves every dual block whose smallest eigenvalue is below what the verifier's Cholesky proof
+/// can resolve (about gamma_{m+1} tr Z_k, proof/rigorous.cpp) inside the cone by a multiple of I.
+void lift_into_cone(std::vector<DualBlock>& Z);
+
+/// An infeasible verdict stands only when its dual, lifted into the cone, proves the radius.
 void require_dual_reaches_radius(const Lmi& lmi, SolveResult& res);
 
 }  // namespace helisynth::detail

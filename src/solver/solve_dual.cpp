@@ -182,7 +182,31 @@ double provable_radius(const Lmi& lmi, const std::vector<DualBlock>& Z) {
   return c0 / std::max(r.norm() + rounding, std::numeric_limits<double>::min());
 }
 
+// The verifier proves Z_k >= 0 by a Cholesky factorisation of Z_k - cI with c just below
+// lambda_min(Z_k), and its rounding term gamma_{m+1} ||R||_F^2 is about gamma_{m+1} tr Z_k
+// (proof/rigorous.cpp). A dual block on the boundary of the cone (the primal-dual method's Z_k of
+// an active vertex block near the frontier: lambda_min ~ 1e-16 tr Z_k) is therefore not provable
+// as it is, though it is a valid dual point. Such a block gets Z_k + tau I with
+// lambda_min + tau = 4 gamma_{m+1} tr Z_k; c0 and every residual move by tau tr F_k0, tau tr F_ki,
+// and the radius is estimated again from the lifted point. Blocks already inside are unchanged.
+void lift_into_cone(std::vector<DualBlock>& Z) {
+  constexpr double u = 0.5 * std::numeric_limits<double>::epsilon();
+  for (DualBlock& b : Z) {
+    const auto m = static_cast<double>(b.Z.rows());
+    const double trace = b.Z.trace();
+    if (b.Z.rows() == 0 || !(trace > 0.0) || !b.Z.allFinite()) continue;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b.Z, Eigen::EigenvaluesOnly);
+    if (eig.info() != Eigen::Success) continue;
+    const double gamma = (m + 1.0) * u / (1.0 - (m + 1.0) * u);
+    const double wanted = 4.0 * gamma * trace;
+    const double lambda_min = eig.eigenvalues()(0);
+    if (lambda_min >= wanted) continue;
+    b.Z.diagonal().array() += wanted - lambda_min;
+  }
+}
+
 void require_dual_reaches_radius(const Lmi& lmi, SolveResult& res) {
+  lift_into_cone(res.dual);
   const double R = lmi.params.radius;
   const double reach = provable_radius(lmi, res.dual);
   if (reach / R >= 1.0 + kDualRadiusMargin) return;
