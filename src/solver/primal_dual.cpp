@@ -10,6 +10,7 @@
 
 #include "formats/format.hpp"
 #include "solver/barrier.hpp"
+#include "solver/dense_kernels.hpp"
 
 namespace helisynth::detail {
 namespace {
@@ -40,9 +41,9 @@ Lmi with_radius_block(const Lmi& lmi) {
   return out;
 }
 
-// S_k(z) = t I - F_k(x) (relaxed) or -F_k(x) (hard), with their Cholesky factors; false when
-// one is not positive definite.
-bool slacks(const Lmi& lmi, const VectorXd& z, std::vector<MatrixXd>& S, std::vector<Llt>& L) {
+// S_k(z) = t I - F_k(x) (relaxed) or -F_k(x) (hard), with their lower Cholesky factors; false
+// when one is not positive definite.
+bool slacks(const Lmi& lmi, const VectorXd& z, std::vector<MatrixXd>& S, std::vector<MatrixXd>& L) {
   const int nx = lmi.variables.count;
   const VectorXd x = z.head(nx);
   S.resize(lmi.blocks.size());
@@ -52,17 +53,9 @@ bool slacks(const Lmi& lmi, const VectorXd& z, std::vector<MatrixXd>& S, std::ve
     b.evaluate_into(x, S[k]);
     S[k] = -S[k];
     if (b.relaxed) S[k].diagonal().array() += z[nx];
-    L[k].compute(S[k]);
-    if (L[k].info() != Eigen::Success) return false;
+    if (!dense::cholesky(S[k], L[k])) return false;
   }
   return true;
-}
-
-// dS_k = -A_k^T dz: -(F_k(dx) - F_k0) + dt I on relaxed blocks.
-MatrixXd slack_step(const AffineBlock& b, const VectorXd& dz, int nx) {
-  MatrixXd d = b.F0 - b.evaluate(dz.head(nx));
-  if (b.relaxed) d.diagonal().array() += dz[nx];
-  return d;
 }
 
 // The smallest eigenvalue of a symmetric C when it is negative (else 0): Householder
@@ -103,13 +96,24 @@ double negative_lambda_min(const MatrixXd& C) {
   return lo;  // at or below lambda_min: the step it gives is never too long
 }
 
-// The largest alpha with A + alpha dA > 0 (A = L L^T): 1 / -lambda_min(L^-1 dA L^-T), or +inf.
-double max_step(const Llt& L, const MatrixXd& dA) {
-  const MatrixXd T = L.matrixL().solve(dA);
-  MatrixXd C = L.matrixL().solve(T.transpose());
-  C = (0.5 * (C + C.transpose())).eval();
+// min(cap, the largest alpha with V + alpha X > 0), V = diag(v) > 0: the step is
+// 1 / -lambda_min(C) (+inf when C >= 0), C = V^-1/2 X V^-1/2. A lower bound b on lambda_min (the
+// larger of Gershgorin's and -|C|_F, less a margin for its rounding) bounds the step from
+// below by 1 / -b; when that is already >= cap the eigenvalue is not needed, and the result is
+// the same.
+double scaled_step(const VectorXd& v, const MatrixXd& X, double cap) {
+  thread_local MatrixXd C;
+  const VectorXd r = v.cwiseSqrt().cwiseInverse();
+  C = r.asDiagonal() * X * r.asDiagonal();
+  dense::symmetrize(C);
+  double gershgorin = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < C.cols(); ++i)
+    gershgorin = std::min(gershgorin, 2.0 * C(i, i) - C.col(i).lpNorm<1>());
+  double bound = std::max(gershgorin, -C.norm());
+  bound -= 1e-10 * std::fabs(bound);
+  if (bound >= 0.0 || -1.0 / bound >= cap) return cap;
   const double lmin = negative_lambda_min(C);
-  return lmin < 0.0 ? -1.0 / lmin : std::numeric_limits<double>::infinity();
+  return lmin < 0.0 ? std::min(cap, -1.0 / lmin) : cap;
 }
 
 // The Nesterov-Todd scaling W = G G^T (W S W = Z) from S = L L^T: with L^T Z L = Q diag(l) Q^T,
@@ -119,19 +123,38 @@ struct NtScaling {
   VectorXd v;
 };
 
-NtScaling nt_scaling(const Llt& L, const MatrixXd& Z) {
-  const MatrixXd Lm = L.matrixL();
-  MatrixXd M = Lm.transpose() * Z * Lm;
-  M = (0.5 * (M + M.transpose())).eval();
+// False when Z is not positive definite (or the eigensolver fails).
+bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt) {
+  thread_local MatrixXd M, Q;
+  thread_local VectorXd l;
+  M = Z;
+  dense::trmm(false, false, L, M);  // Z L
+  dense::trmm(true, true, L, M);    // L^T Z L
+  dense::symmetrize(M);
+  // Eigen's solver: on 32 x 32 faster here than LAPACK's dsyevd or dsyevr (measured).
   const Eigen::SelfAdjointEigenSolver<MatrixXd> es(M);
-  const VectorXd l = es.eigenvalues().cwiseMax(std::numeric_limits<double>::min());
-  NtScaling nt;
+  if (es.info() != Eigen::Success || !(es.eigenvalues()[0] > 0.0)) return false;  // Z > 0 iff L^T Z L > 0
+  l = es.eigenvalues();
+  Q = es.eigenvectors();
+  l = l.cwiseMax(std::numeric_limits<double>::min());
   nt.v = l.cwiseSqrt();
   const VectorXd q = nt.v.cwiseSqrt();  // l^1/4
-  nt.G = L.matrixU().solve(es.eigenvectors()) * q.asDiagonal();
-  nt.Ginv = q.cwiseInverse().asDiagonal() * es.eigenvectors().transpose() * Lm.transpose();
-  nt.W = nt.G * nt.G.transpose();
-  return nt;
+  nt.G = Q;
+  dense::trsm(true, true, L, nt.G);  // L^-T Q
+  nt.G = nt.G * q.asDiagonal();
+  M = Q;
+  dense::trmm(true, false, L, M);  // L Q
+  nt.Ginv = (M * q.cwiseInverse().asDiagonal()).transpose();
+  dense::gemm(false, true, 1.0, nt.G, nt.G, 0.0, nt.W);
+  dense::symmetrize(nt.W);
+  return true;
+}
+
+// out = op(X) A op'(X), op and op' the identity or the transpose (tx, ty): two products.
+void congruence(const MatrixXd& X, bool tx, const MatrixXd& A, bool ty, MatrixXd& out) {
+  thread_local MatrixXd T;
+  dense::gemm(tx, false, 1.0, X, A, 0.0, T);
+  dense::gemm(false, ty, 1.0, T, X, 0.0, out);
 }
 
 struct Direction {
@@ -140,35 +163,58 @@ struct Direction {
 };
 
 // H dz = -c - sigma mu A(S^-1) + A(R); dS = -A^T dz; dZ = sigma mu S^-1 - Z - R - W dS W, with
-// R = 0 (predictor) or Mehrotra's second-order term (corrector).
-Direction direction(const Lmi& lmi, const Llt& H, const VectorXd& rhs, double sigma_mu, const std::vector<MatrixXd>& Sinv,
-                    const std::vector<MatrixXd>& Z, const std::vector<NtScaling>& nt, const std::vector<MatrixXd>* R) {
-  Direction d;
+// R = 0 (predictor) or Mehrotra's second-order term (corrector). Into d (its buffers reused).
+void direction(const Lmi& lmi, const Llt& H, const VectorXd& rhs, double sigma_mu, const std::vector<MatrixXd>& Sinv,
+               const std::vector<MatrixXd>& Z, const std::vector<NtScaling>& nt, const std::vector<MatrixXd>* R,
+               Direction& d) {
+  thread_local MatrixXd WdSW;
   d.dz = H.solve(rhs);
   const int nx = lmi.variables.count;
+  const VectorXd dx = d.dz.head(nx);
+  d.dS.resize(lmi.blocks.size());
+  d.dZ.resize(lmi.blocks.size());
   for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
-    d.dS.push_back(slack_step(lmi.blocks[k], d.dz, nx));
-    MatrixXd dZ = sigma_mu * Sinv[k] - Z[k] - nt[k].W * d.dS[k] * nt[k].W;
+    const AffineBlock& b = lmi.blocks[k];
+    MatrixXd& dS = d.dS[k];
+    b.evaluate_into(dx, dS);
+    dS = b.F0 - dS;  // -(F_k(dx) - F_k0)
+    if (b.relaxed) dS.diagonal().array() += d.dz[nx];
+    congruence(nt[k].W, false, dS, false, WdSW);
+    MatrixXd& dZ = d.dZ[k];
+    dZ = sigma_mu * Sinv[k] - Z[k] - WdSW;
     if (R) dZ -= (*R)[k];
-    d.dZ.push_back(0.5 * (dZ + dZ.transpose()));
+    dense::symmetrize(dZ);
   }
-  return d;
 }
 
-// Mehrotra's term G L_V^-1(sym(dZ^ dS^)) G^T, dZ^ = G^-1 dZ G^-T, dS^ = G^T dS G, with
-// L_V(X) = (V X + X V) / 2 inverted entrywise (V diagonal).
-std::vector<MatrixXd> second_order(const std::vector<NtScaling>& nt, const Direction& a) {
-  std::vector<MatrixXd> R;
+// A direction in the scaled space of the NT scaling, where S and Z are both V:
+// dS^ = G^T dS G, dZ^ = G^-1 dZ G^-T.
+struct Scaled {
+  std::vector<MatrixXd> dS, dZ;
+};
+
+void scale(const std::vector<NtScaling>& nt, const Direction& d, Scaled& h) {
+  h.dS.resize(nt.size());
+  h.dZ.resize(nt.size());
   for (std::size_t k = 0; k < nt.size(); ++k) {
-    const MatrixXd dZ = nt[k].Ginv * a.dZ[k] * nt[k].Ginv.transpose();
-    const MatrixXd dS = nt[k].G.transpose() * a.dS[k] * nt[k].G;
-    MatrixXd Y = 0.5 * (dZ * dS + dS * dZ.transpose());
+    congruence(nt[k].G, true, d.dS[k], false, h.dS[k]);
+    congruence(nt[k].Ginv, false, d.dZ[k], true, h.dZ[k]);
+  }
+}
+
+// Mehrotra's term G L_V^-1(sym(dZ^ dS^)) G^T of the affine direction's scaled h, with
+// L_V(X) = (V X + X V) / 2 inverted entrywise (V diagonal). Into R.
+void second_order(const std::vector<NtScaling>& nt, const Scaled& h, std::vector<MatrixXd>& R) {
+  thread_local MatrixXd P, Y;
+  R.resize(nt.size());
+  for (std::size_t k = 0; k < nt.size(); ++k) {
+    dense::gemm(false, false, 1.0, h.dZ[k], h.dS[k], 0.0, P);
+    Y = 0.5 * (P + P.transpose());  // dS^ dZ^ = (dZ^ dS^)^T: both symmetric
     const VectorXd& v = nt[k].v;
     for (Eigen::Index j = 0; j < Y.cols(); ++j)
       for (Eigen::Index i = 0; i < Y.rows(); ++i) Y(i, j) *= 2.0 / (v[i] + v[j]);
-    R.push_back(nt[k].G * Y * nt[k].G.transpose());
+    congruence(nt[k].G, false, Y, true, R[k]);
   }
-  return R;
 }
 
 struct Steps {
@@ -176,11 +222,14 @@ struct Steps {
   double dual = std::numeric_limits<double>::infinity();    // Z
 };
 
-Steps max_steps(const std::vector<Llt>& LS, const std::vector<Llt>& LZ, const Direction& d) {
-  Steps s;
-  for (std::size_t k = 0; k < LS.size(); ++k) {
-    s.primal = std::min(s.primal, max_step(LS[k], d.dS[k]));
-    s.dual = std::min(s.dual, max_step(LZ[k], d.dZ[k]));
+// The step lengths to the boundary, each capped at cap (the caller uses min(cap, step) only):
+// S + alpha dS > 0 iff V + alpha dS^ > 0 (and Z likewise), and every block's step is capped at
+// the least found so far.
+Steps max_steps(const std::vector<NtScaling>& nt, const Scaled& h, double cap) {
+  Steps s{cap, cap};
+  for (std::size_t k = 0; k < nt.size(); ++k) {
+    s.primal = scaled_step(nt[k].v, h.dS[k], s.primal);
+    s.dual = scaled_step(nt[k].v, h.dZ[k], s.dual);
   }
   return s;
 }
@@ -212,21 +261,31 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
   const VectorXd& c = f.linear_objective();
   std::vector<MatrixXd> S, Sinv(K), Z(K), W(K);
   std::vector<NtScaling> nt(K);
-  std::vector<Llt> LS, LZ(K);
+  std::vector<MatrixXd> LS, R;  // LS: the lower Cholesky factors of S_k
+  Direction affine, d;
+  Scaled h;
   VectorXd z = z0;
-  if (!slacks(lmi, z, S, LS) || !f.evaluate(z.data())) {
+  bool inside = slacks(lmi, z, S, LS);
+  if (!inside || !f.evaluate(z.data())) {
     out.message = "primal-dual start is not strictly feasible";
     return out;
   }
   // Z = mu0 S^-1 with mu0 the least-squares fit of the dual equations c + mu0 A(S^-1) = 0.
   const VectorXd g0 = f.gradient() - c;
   const double mu0 = std::clamp(-c.dot(g0) / g0.squaredNorm(), 1e-6, 1e6);
-  for (std::size_t k = 0; k < K; ++k) Z[k] = mu0 * LS[k].solve(MatrixXd::Identity(S[k].rows(), S[k].cols()));
+  for (std::size_t k = 0; k < K; ++k) {
+    dense::spd_inverse(LS[k], Z[k]);
+    Z[k] *= mu0;
+  }
   for (int it = 0; it <= s.max_iterations; ++it) {
-    if (!f.evaluate(z.data())) {
+    if (!inside) {
       out.message = "primal-dual iterate left the domain";
       break;
     }
+    // S^-1 from the factors of the last slacks(); the barrier's own evaluate() would factor
+    // every S_k a second time.
+    for (std::size_t k = 0; k < K; ++k) dense::spd_inverse(LS[k], Sinv[k]);
+    f.set_inverses(Sinv);
     const VectorXd g = f.gradient() - c;  // A(S^-1)
     f.set_inverses(Z);
     const VectorXd r = f.gradient();  // c + A(Z)
@@ -252,12 +311,9 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
       out.message = "primal-dual iteration limit before the duality gap";
       break;
     }
-    for (std::size_t k = 0; k < K; ++k) {
-      Sinv[k] = LS[k].solve(MatrixXd::Identity(S[k].rows(), S[k].cols()));
-      nt[k] = nt_scaling(LS[k], Z[k]);
+    for (std::size_t k = 0; k < K && out.message.empty(); ++k) {
+      if (!nt_scaling(LS[k], Z[k], nt[k])) out.message = "dual matrix lost definiteness";
       W[k] = nt[k].W;
-      LZ[k].compute(Z[k]);
-      if (LZ[k].info() != Eigen::Success) out.message = "dual matrix lost definiteness";
     }
     if (!out.message.empty()) break;
     f.set_inverses(W);
@@ -267,20 +323,23 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
       break;
     }
     // Mehrotra's centring: sigma = (mu_aff / mu)^3 from the affine-scaling step.
-    const Direction affine = direction(lmi, H, -c, 0.0, Sinv, Z, nt, nullptr);
-    const Steps sa = max_steps(LS, LZ, affine);
+    direction(lmi, H, -c, 0.0, Sinv, Z, nt, nullptr, affine);
+    scale(nt, affine, h);
+    const Steps sa = max_steps(nt, h, 1.0);
     const double ap = std::min(1.0, sa.primal), ad = std::min(1.0, sa.dual);
     const double mu_aff = inner(Z, S, &affine, ad, ap) / degree;
     const double sigma = std::clamp(std::pow(std::max(mu_aff, 0.0) / out.mu, 3.0), 0.0, 1.0);
-    const std::vector<MatrixXd> R = second_order(nt, affine);
+    second_order(nt, h, R);
     f.set_inverses(R);
     const VectorXd AR = f.gradient() - c;  // A(R)
-    const Direction d = direction(lmi, H, -c - sigma * out.mu * g + AR, sigma * out.mu, Sinv, Z, nt, &R);
-    const Steps st = max_steps(LS, LZ, d);
+    direction(lmi, H, -c - sigma * out.mu * g + AR, sigma * out.mu, Sinv, Z, nt, &R, d);
+    scale(nt, d, h);
+    // (the cap a little above 1 / step_fraction, so that step_fraction * cap is not rounded below 1)
+    const Steps st = max_steps(nt, h, (1.0 + 1e-12) / s.step_fraction);
     double alpha_p = std::min(1.0, s.step_fraction * st.primal);
     const double alpha_d = std::min(1.0, s.step_fraction * st.dual);
     VectorXd trial = z + alpha_p * d.dz;
-    while (!slacks(lmi, trial, S, LS) && alpha_p > 1e-12) {  // rounding at the boundary
+    while (!(inside = slacks(lmi, trial, S, LS)) && alpha_p > 1e-12) {  // rounding at the boundary
       alpha_p *= 0.5;
       trial = z + alpha_p * d.dz;
     }
