@@ -112,6 +112,12 @@ double scaled_step(const VectorXd& v, const MatrixXd& X, double cap) {
   double bound = std::max(gershgorin, -C.norm());
   bound -= 1e-10 * std::fabs(bound);
   if (bound >= 0.0 || -1.0 / bound >= cap) return cap;
+  // The step is >= cap iff I / cap + C >= 0: a Cholesky factorisation (a quarter of the
+  // tridiagonalisation's work) settles it for most blocks once the cap is the least step so far.
+  thread_local MatrixXd M, L;
+  M = C;
+  M.diagonal().array() += 1.0 / cap;
+  if (dense::cholesky(M, L)) return cap;
   const double lmin = negative_lambda_min(C);
   return lmin < 0.0 ? std::min(cap, -1.0 / lmin) : cap;
 }
