@@ -123,14 +123,15 @@ double scaled_step(const VectorXd& v, const MatrixXd& X, double cap) {
 }
 
 // The Nesterov-Todd scaling W = G G^T (W S W = Z) from S = L L^T: with L^T Z L = Q diag(l) Q^T,
-// G = L^-T Q diag(l)^1/4, so that G^T S G = G^-1 Z G^-T = V = diag(l)^1/2.
+// G = L^-T Q diag(l)^1/4, so that G^T S G = G^-1 Z G^-T = V = diag(l)^1/2. nt_scaling writes W apart
+// (it goes to the Schur matrix only).
 struct NtScaling {
-  MatrixXd G, W;
+  MatrixXd G;
   VectorXd v;
 };
 
 // False when Z is not positive definite (or the eigensolver fails).
-bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt) {
+bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt, MatrixXd& W) {
   thread_local MatrixXd M, Q;
   thread_local VectorXd l;
   M = Z;
@@ -148,8 +149,8 @@ bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt) {
   nt.G = Q;
   dense::trsm(true, true, L, nt.G);  // L^-T Q
   nt.G = nt.G * q.asDiagonal();
-  dense::gemm(false, true, 1.0, nt.G, nt.G, 0.0, nt.W);
-  dense::symmetrize(nt.W);
+  dense::gemm(false, true, 1.0, nt.G, nt.G, 0.0, W);
+  dense::symmetrize(W);
   return true;
 }
 
@@ -271,7 +272,7 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
   for (const auto& b : lmi.blocks) degree += b.size;
   BarrierFunction f(lmi, BarrierMode::Feasibility, 1.0, 0.0, std::numeric_limits<double>::infinity());
   const VectorXd& c = f.linear_objective();
-  std::vector<MatrixXd> S, Sinv(K), Z(K), W(K);
+  std::vector<MatrixXd> S, Z(K), Sinv, W;  // Sinv, W: handed to f (moved), refilled each iteration
   std::vector<NtScaling> nt(K);
   std::vector<MatrixXd> LS, Y, R;  // LS: the lower Cholesky factors of S_k
   Direction affine, d;
@@ -296,8 +297,9 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
     }
     // S^-1 from the factors of the last slacks(); the barrier's own evaluate() would factor
     // every S_k a second time.
+    Sinv.resize(K);
     for (std::size_t k = 0; k < K; ++k) dense::spd_inverse(LS[k], Sinv[k]);
-    f.set_inverses(Sinv);
+    f.set_inverses(std::move(Sinv));
     const VectorXd g = f.gradient() - c;  // A(S^-1)
     f.set_inverses(Z);
     const VectorXd r = f.gradient();  // c + A(Z)
@@ -323,12 +325,11 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
       out.message = "primal-dual iteration limit before the duality gap";
       break;
     }
-    for (std::size_t k = 0; k < K && out.message.empty(); ++k) {
-      if (!nt_scaling(LS[k], Z[k], nt[k])) out.message = "dual matrix lost definiteness";
-      W[k] = nt[k].W;
-    }
+    W.resize(K);
+    for (std::size_t k = 0; k < K && out.message.empty(); ++k)
+      if (!nt_scaling(LS[k], Z[k], nt[k], W[k])) out.message = "dual matrix lost definiteness";
     if (!out.message.empty()) break;
-    f.set_inverses(W);
+    f.set_inverses(std::move(W));
     const Llt H(f.hessian());
     if (H.info() != Eigen::Success) {
       out.message = "primal-dual Schur matrix not positive definite";
@@ -341,7 +342,7 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
     const double mu_aff = scaled_inner(nt, h, ad, ap) / degree;
     const double sigma = std::clamp(std::pow(std::max(mu_aff, 0.0) / out.mu, 3.0), 0.0, 1.0);
     second_order(nt, h, Y, R);
-    f.set_inverses(R);
+    f.set_inverses(std::move(R));
     const VectorXd AR = f.gradient() - c;  // A(R)
     direction(lmi, H, -c - sigma * out.mu * g + AR, sigma * out.mu, nt, &Y, true, d, h);
     // (the cap a little above 1 / step_fraction, so that step_fraction * cap is not rounded below 1)
