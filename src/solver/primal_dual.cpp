@@ -123,15 +123,14 @@ double scaled_step(const VectorXd& v, const MatrixXd& X, double cap) {
 }
 
 // The Nesterov-Todd scaling W = G G^T (W S W = Z) from S = L L^T: with L^T Z L = Q diag(l) Q^T,
-// G = L^-T Q diag(l)^1/4, so that G^T S G = G^-1 Z G^-T = V = diag(l)^1/2. nt_scaling writes W apart
-// (it goes to the Schur matrix only).
+// G = L^-T Q diag(l)^1/4, so that G^T S G = G^-1 Z G^-T = V = diag(l)^1/2.
 struct NtScaling {
-  MatrixXd G;
+  MatrixXd G, Ginv, W;
   VectorXd v;
 };
 
 // False when Z is not positive definite (or the eigensolver fails).
-bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt, MatrixXd& W) {
+bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt) {
   thread_local MatrixXd M, Q;
   thread_local VectorXd l;
   M = Z;
@@ -149,8 +148,11 @@ bool nt_scaling(const MatrixXd& L, const MatrixXd& Z, NtScaling& nt, MatrixXd& W
   nt.G = Q;
   dense::trsm(true, true, L, nt.G);  // L^-T Q
   nt.G = nt.G * q.asDiagonal();
-  dense::gemm(false, true, 1.0, nt.G, nt.G, 0.0, W);
-  dense::symmetrize(W);
+  M = Q;
+  dense::trmm(true, false, L, M);  // L Q
+  nt.Ginv = (M * q.cwiseInverse().asDiagonal()).transpose();
+  dense::gemm(false, true, 1.0, nt.G, nt.G, 0.0, nt.W);
+  dense::symmetrize(nt.W);
   return true;
 }
 
@@ -166,75 +168,59 @@ struct Direction {
   std::vector<MatrixXd> dS, dZ;
 };
 
-// The direction in the scaled space of the NT scaling, where S and Z are both V:
-// dS^ = G^T dS G, dZ^ = G^-1 dZ G^-T.
-struct Scaled {
-  std::vector<MatrixXd> dS, dZ;
-};
-
 // H dz = -c - sigma mu A(S^-1) + A(R); dS = -A^T dz; dZ = sigma mu S^-1 - Z - R - W dS W, with
-// R = G Y G^T = 0 (predictor) or Mehrotra's second-order term (corrector). dZ is formed in the
-// scaled space, where it is dZ^ = sigma mu V^-1 - V - Y - dS^ (G^-1 W dS W G^-T = dS^), and
-// brought back (d.dZ) only when with_dZ. Into d and h (their buffers reused).
-void direction(const Lmi& lmi, const Llt& H, const VectorXd& rhs, double sigma_mu, const std::vector<NtScaling>& nt,
-               const std::vector<MatrixXd>* Y, bool with_dZ, Direction& d, Scaled& h) {
+// R = 0 (predictor) or Mehrotra's second-order term (corrector). Into d (its buffers reused).
+void direction(const Lmi& lmi, const Llt& H, const VectorXd& rhs, double sigma_mu, const std::vector<MatrixXd>& Sinv,
+               const std::vector<MatrixXd>& Z, const std::vector<NtScaling>& nt, const std::vector<MatrixXd>* R,
+               Direction& d) {
+  thread_local MatrixXd WdSW;
   d.dz = H.solve(rhs);
   const int nx = lmi.variables.count;
   const VectorXd dx = d.dz.head(nx);
-  const std::size_t K = lmi.blocks.size();
-  d.dS.resize(K);
-  d.dZ.resize(K);
-  h.dS.resize(K);
-  h.dZ.resize(K);
-  for (std::size_t k = 0; k < K; ++k) {
+  d.dS.resize(lmi.blocks.size());
+  d.dZ.resize(lmi.blocks.size());
+  for (std::size_t k = 0; k < lmi.blocks.size(); ++k) {
     const AffineBlock& b = lmi.blocks[k];
     MatrixXd& dS = d.dS[k];
     b.evaluate_into(dx, dS);
     dS = b.F0 - dS;  // -(F_k(dx) - F_k0)
     if (b.relaxed) dS.diagonal().array() += d.dz[nx];
-    congruence(nt[k].G, true, dS, false, h.dS[k]);
-    dense::symmetrize(h.dS[k]);
-    MatrixXd& dZh = h.dZ[k];
-    dZh = -h.dS[k];
-    if (Y) dZh -= (*Y)[k];
-    dZh.diagonal() += sigma_mu * nt[k].v.cwiseInverse() - nt[k].v;
-    dense::symmetrize(dZh);
-    if (with_dZ) {
-      congruence(nt[k].G, false, dZh, true, d.dZ[k]);
-      dense::symmetrize(d.dZ[k]);
-    }
+    congruence(nt[k].W, false, dS, false, WdSW);
+    MatrixXd& dZ = d.dZ[k];
+    dZ = sigma_mu * Sinv[k] - Z[k] - WdSW;
+    if (R) dZ -= (*R)[k];
+    dense::symmetrize(dZ);
   }
 }
 
-// Mehrotra's term R = G Y G^T, Y = L_V^-1(sym(dZ^ dS^)) of the affine direction's scaled h, with
-// L_V(X) = (V X + X V) / 2 inverted entrywise (V diagonal). Into Y and R.
-void second_order(const std::vector<NtScaling>& nt, const Scaled& h, std::vector<MatrixXd>& Y,
-                  std::vector<MatrixXd>& R) {
-  thread_local MatrixXd P;
-  Y.resize(nt.size());
+// A direction in the scaled space of the NT scaling, where S and Z are both V:
+// dS^ = G^T dS G, dZ^ = G^-1 dZ G^-T.
+struct Scaled {
+  std::vector<MatrixXd> dS, dZ;
+};
+
+void scale(const std::vector<NtScaling>& nt, const Direction& d, Scaled& h) {
+  h.dS.resize(nt.size());
+  h.dZ.resize(nt.size());
+  for (std::size_t k = 0; k < nt.size(); ++k) {
+    congruence(nt[k].G, true, d.dS[k], false, h.dS[k]);
+    congruence(nt[k].Ginv, false, d.dZ[k], true, h.dZ[k]);
+  }
+}
+
+// Mehrotra's term G L_V^-1(sym(dZ^ dS^)) G^T of the affine direction's scaled h, with
+// L_V(X) = (V X + X V) / 2 inverted entrywise (V diagonal). Into R.
+void second_order(const std::vector<NtScaling>& nt, const Scaled& h, std::vector<MatrixXd>& R) {
+  thread_local MatrixXd P, Y;
   R.resize(nt.size());
   for (std::size_t k = 0; k < nt.size(); ++k) {
     dense::gemm(false, false, 1.0, h.dZ[k], h.dS[k], 0.0, P);
-    Y[k] = 0.5 * (P + P.transpose());  // dS^ dZ^ = (dZ^ dS^)^T: both symmetric
+    Y = 0.5 * (P + P.transpose());  // dS^ dZ^ = (dZ^ dS^)^T: both symmetric
     const VectorXd& v = nt[k].v;
-    for (Eigen::Index j = 0; j < Y[k].cols(); ++j)
-      for (Eigen::Index i = 0; i < Y[k].rows(); ++i) Y[k](i, j) *= 2.0 / (v[i] + v[j]);
-    congruence(nt[k].G, false, Y[k], true, R[k]);
+    for (Eigen::Index j = 0; j < Y.cols(); ++j)
+      for (Eigen::Index i = 0; i < Y.rows(); ++i) Y(i, j) *= 2.0 / (v[i] + v[j]);
+    congruence(nt[k].G, false, Y, true, R[k]);
   }
-}
-
-// sum_k <Z_k + a dZ_k, S_k + b dS_k> = sum_k <V_k + a dZ^_k, V_k + b dS^_k> (the inner product is
-// invariant under the scaling).
-double scaled_inner(const std::vector<NtScaling>& nt, const Scaled& h, double a, double b) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < nt.size(); ++k) {
-    MatrixXd X = a * h.dZ[k];
-    X.diagonal() += nt[k].v;
-    MatrixXd T = b * h.dS[k];
-    T.diagonal() += nt[k].v;
-    sum += X.cwiseProduct(T).sum();
-  }
-  return sum;
 }
 
 struct Steps {
@@ -254,9 +240,16 @@ Steps max_steps(const std::vector<NtScaling>& nt, const Scaled& h, double cap) {
   return s;
 }
 
-double inner(const std::vector<MatrixXd>& A, const std::vector<MatrixXd>& B) {
+double inner(const std::vector<MatrixXd>& A, const std::vector<MatrixXd>& B, const Direction* d = nullptr,
+             double a = 0.0, double b = 0.0) {
   double sum = 0.0;
-  for (std::size_t k = 0; k < A.size(); ++k) sum += A[k].cwiseProduct(B[k]).sum();
+  for (std::size_t k = 0; k < A.size(); ++k) {
+    if (d == nullptr) {
+      sum += A[k].cwiseProduct(B[k]).sum();
+    } else {
+      sum += (A[k] + a * d->dZ[k]).cwiseProduct(B[k] + b * d->dS[k]).sum();
+    }
+  }
   return sum;
 }
 
@@ -272,9 +265,9 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
   for (const auto& b : lmi.blocks) degree += b.size;
   BarrierFunction f(lmi, BarrierMode::Feasibility, 1.0, 0.0, std::numeric_limits<double>::infinity());
   const VectorXd& c = f.linear_objective();
-  std::vector<MatrixXd> S, Z(K), Sinv, W;  // Sinv, W: handed to f (moved), refilled each iteration
+  std::vector<MatrixXd> S, Sinv(K), Z(K), W(K);
   std::vector<NtScaling> nt(K);
-  std::vector<MatrixXd> LS, Y, R;  // LS: the lower Cholesky factors of S_k
+  std::vector<MatrixXd> LS, R;  // LS: the lower Cholesky factors of S_k
   Direction affine, d;
   Scaled h;
   VectorXd z = z0;
@@ -297,9 +290,8 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
     }
     // S^-1 from the factors of the last slacks(); the barrier's own evaluate() would factor
     // every S_k a second time.
-    Sinv.resize(K);
     for (std::size_t k = 0; k < K; ++k) dense::spd_inverse(LS[k], Sinv[k]);
-    f.set_inverses(std::move(Sinv));
+    f.set_inverses(Sinv);
     const VectorXd g = f.gradient() - c;  // A(S^-1)
     f.set_inverses(Z);
     const VectorXd r = f.gradient();  // c + A(Z)
@@ -326,8 +318,10 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
       break;
     }
     W.resize(K);
-    for (std::size_t k = 0; k < K && out.message.empty(); ++k)
-      if (!nt_scaling(LS[k], Z[k], nt[k], W[k])) out.message = "dual matrix lost definiteness";
+    for (std::size_t k = 0; k < K && out.message.empty(); ++k) {
+      if (!nt_scaling(LS[k], Z[k], nt[k])) out.message = "dual matrix lost definiteness";
+      W[k] = nt[k].W;  // (W is handed to f by move below)
+    }
     if (!out.message.empty()) break;
     f.set_inverses(std::move(W));
     const Llt H(f.hessian());
@@ -336,15 +330,17 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
       break;
     }
     // Mehrotra's centring: sigma = (mu_aff / mu)^3 from the affine-scaling step.
-    direction(lmi, H, -c, 0.0, nt, nullptr, false, affine, h);
+    direction(lmi, H, -c, 0.0, Sinv, Z, nt, nullptr, affine);
+    scale(nt, affine, h);
     const Steps sa = max_steps(nt, h, 1.0);
     const double ap = std::min(1.0, sa.primal), ad = std::min(1.0, sa.dual);
-    const double mu_aff = scaled_inner(nt, h, ad, ap) / degree;
+    const double mu_aff = inner(Z, S, &affine, ad, ap) / degree;
     const double sigma = std::clamp(std::pow(std::max(mu_aff, 0.0) / out.mu, 3.0), 0.0, 1.0);
-    second_order(nt, h, Y, R);
-    f.set_inverses(std::move(R));
+    second_order(nt, h, R);
+    f.set_inverses(R);
     const VectorXd AR = f.gradient() - c;  // A(R)
-    direction(lmi, H, -c - sigma * out.mu * g + AR, sigma * out.mu, nt, &Y, true, d, h);
+    direction(lmi, H, -c - sigma * out.mu * g + AR, sigma * out.mu, Sinv, Z, nt, &R, d);
+    scale(nt, d, h);
     // (the cap a little above 1 / step_fraction, so that step_fraction * cap is not rounded below 1)
     const Steps st = max_steps(nt, h, (1.0 + 1e-12) / s.step_fraction);
     double alpha_p = std::min(1.0, s.step_fraction * st.primal);
