@@ -1,11 +1,12 @@
 #pragma once
-// Internal: the dense kernels of the primal-dual phase 1 (primal_dual.cpp) on small square
-// blocks, by BLAS and LAPACK (OpenBLAS's, already linked for dense_solve.cpp). Why not Eigen
-// there: its products run at the compile's SSE2 width, OpenBLAS picks the machine's widest
-// kernels at run time (on the polytopic benchmark's 32 x 32 blocks the products went from a
-// quarter of the solve to a twentieth). Its eigensolvers are slower than Eigen's at that size
-// (measured: dsyevd, dsyevr), so primal_dual.cpp keeps Eigen's. Only the primal-dual path calls these, so the
-// barrier path's answers do not change. All matrices are column-major, square, n = rows().
+// Internal: the dense kernels of the primal-dual phase 1 (primal_dual.cpp) on small blocks, by
+// BLAS and LAPACK (OpenBLAS's, already linked for dense_solve.cpp). Why not Eigen there: its
+// products run at the compile's SSE2 width, OpenBLAS picks the machine's widest kernels at run
+// time (on the polytopic benchmark's 32 x 32 blocks the products went from a quarter of the
+// solve to a tenth). LAPACK's eigensolvers are slower than Eigen's at that size (measured:
+// dsyevd, dsyevr), so primal_dual.cpp keeps Eigen's. Only the primal-dual path calls these, so
+// the barrier path's answers do not change. Matrices are column-major; the triangular and
+// Cholesky ones square.
 #include <Eigen/Dense>
 
 namespace helisynth::detail::dense {
