@@ -412,6 +412,28 @@ TEST(PolytopicVerify, NearFrontierInfeasibleClaimsAreProvenAtASmallerRadius) {
   EXPECT_GE(decided, 1);
 }
 
+// Phase 2 of a polytopic LMI: analytic-center converges from the feasp point, and its point
+// is strictly feasible (phase 1's t* is the reference's, the certificate verifies); max-decay,
+// whose barrier path crawls on the 64 blocks (it stopped at Ipopt's iteration limit after 273
+// Newton iterations on this problem), is refused before any work, naming the field.
+TEST(PolytopicVerify, AnalyticCentreConvergesAndMaxDecayIsRefused) {
+  json doc = paper_polytopic(0.3);
+  doc["lmi"]["objective"] = "analytic-center";
+  const json cert = to_json(synthesise(problem_from_json(doc)).certificate);
+  EXPECT_EQ(cert["status"], "feasible");
+  const Verdict v = verify_json(cert);
+  EXPECT_TRUE(v.valid) << failed_checks(v);
+
+  const Lmi lmi = build_lmi(problem_from_json(paper_polytopic(0.3)).lmi);
+  try {
+    (void)solve_lmi(lmi, Objective::MaxDecay);
+    ADD_FAILURE() << "max-decay of a polytopic LMI was not refused";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path(), "/lmi/objective");
+    EXPECT_NE(std::string(e.what()).find("analytic-center"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PolytopicVerify, RemovedVertexBlockRejected) {
   json cert = feasible_certificate();
   cert["blocks"].erase(17);

@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "solver/barrier.hpp"
+#include "helisynth/error.hpp"
 #include "solver/path.hpp"
 #include "solver/dense_solve.hpp"
 #include "solver/newton_engine.hpp"
@@ -230,15 +231,29 @@ SolveResult solve_lmi_from(const Lmi& lmi, Objective objective, const SolverSett
   return res;
 }
 
+// Phase 2 of a polytopic LMI runs the primal barrier path of the other forms, which crawls on
+// the 64 vertex blocks (the valley primal_dual.hpp describes): max-decay stops at Ipopt's
+// iteration limit on problems/polytopic-0.5.json (273 Newton iterations, then "inaccurate"), so
+// it is refused before any work. analytic-center converges there (52 Newton iterations).
+void require_supported(const Lmi& lmi, Objective objective) {
+  if (lmi.params.rate_bound == RateBound::Polytopic && objective == Objective::MaxDecay) {
+    throw InputError("/lmi/objective",
+                     "max-decay is not available with lmi.rate_bound \"polytopic\" (its phase 2 does not converge on "
+                     "the 64 vertex blocks); use feasibility or analytic-center");
+  }
+}
+
 }  // namespace
 
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings) {
   validate(settings);
+  require_supported(lmi, objective);
   return solve_lmi_from(lmi, objective, settings, nullptr);
 }
 
 SolveResult solve_lmi(const Lmi& lmi, Objective objective, const SolverSettings& settings, const WarmStart& start) {
   validate(settings);
+  require_supported(lmi, objective);
   return solve_lmi_from(lmi, objective, settings, &start);
 }
 
