@@ -46,9 +46,12 @@ and solvers.sdp) and its solvers.sdp call alone (the route's "seconds"); CSDP as
 `csdp` process on the SDPA-sparse file written beforehand (untimed) by `reference_lmi.py sdpa`,
 and on `helisynth export --format sdpa --no-radius` when the tool exports the form. t* of each.
 
+--replay-timing K: issue 16's replay benchmark against scipy solve_ivp, K alternating runs
+(scripts/peer_replay.py says what is timed; needs build/bench/bench_replay).
+
 Usage: compare_peers.py [--helisynth build/helisynth] [--cases N] [--seed S] [--json]
                         [--paper-ratio K] [--scaling K [--scaling-n N ...]]
-                        [--polytopic-timing K [--polytopic-problem FILE]]
+                        [--polytopic-timing K [--polytopic-problem FILE]] [--replay-timing K]
 Needs the Debian python (numpy, cvxopt) and the packages coinor-csdp, sdpa.
 """
 import argparse
@@ -401,7 +404,12 @@ def main(argv):
     ap.add_argument("--polytopic-timing", type=int, default=0, metavar="K", nargs="?", const=5,
                     help="only time helisynth, CVXOPT and CSDP on --polytopic-problem, K runs (default 5)")
     ap.add_argument("--polytopic-problem", default=os.path.join(ROOT, "problems", "polytopic-0.5.json"))
+    ap.add_argument("--replay-timing", type=int, default=0, metavar="K",
+                    help="only time one 20 s replay: helisynth against scipy solve_ivp (RK45), K alternating runs")
     args = ap.parse_args(argv)
+    if args.replay_timing > 0:
+        import peer_replay  # numpy, scipy and sympy: loaded only for this mode
+        return peer_replay.replay_timing(args)
     if args.polytopic_timing > 0:
         return polytopic_timing(args)
     if args.paper_ratio > 0:
