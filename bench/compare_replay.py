@@ -22,7 +22,6 @@ base = None
 for label, _ in binaries:
     cpu = statistics.median(times[label]["cpu"])
     real = statistics.median(times[label]["real"])
-    low = statistics.quantiles(times[label]["cpu"], n=10)[0]
     base = base or cpu
     print(f"{label}: median cpu {cpu:.2f} ms, median real {real:.2f} ms over {len(times[label]['cpu'])} runs "
-          f"(cpu ratio to {binaries[0][0]}: {cpu / base:.3f}; 10th percentile cpu {low:.2f} ms)")
+          f"(cpu ratio to {binaries[0][0]}: {cpu / base:.3f})")

@@ -50,8 +50,7 @@ Weight barrier_weight(Law law, double kb, double e) {
 //   (d alpha/d xd) xd' + (d alpha/d xd') xd'' = f1^-1 (k1 xd' + xd'') + (eps1/2) f1^T (w' .* xd'),
 // with r = -k1 e1 + xd', w = Theta1 e1; only phi and theta enter f1.
 VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law,
-                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr,
-                                    Vec4* theta1_e1) {
+                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr) {
   const double c = 0.5 * eps1;
   const Vec4 e1 = x1 - ref.xd;
   const Vec4 r = -k1 * e1 + ref.xd_dot;
@@ -62,7 +61,7 @@ VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law
     dw(i) = b.dw;
   }
   const double sp = tr.sphi, cp = tr.cphi, st = tr.stheta, ct = tr.ctheta;
-  const double tt = tr.ttheta, sec = 1.0 / ct;
+  const double tt = st / ct, sec = 1.0 / ct;
   const Mat4& F = tr.F;
   const Mat4 Finv = f1_inverse_of(sp, cp, st, ct);
 
@@ -81,16 +80,15 @@ VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law
       0, 0, -sp * st,         //
       0, 0, -cp * st;
 
-  if (theta1_e1) *theta1_e1 = w;
-  // Built in place (an aggregate's members given all at once are not first zeroed).
-  VirtualControl vc{Finv * r - c * (F.transpose() * w),
-                    -k1 * Finv - c * (F.transpose() * dw.asDiagonal()),
-                    Finv * (k1 * ref.xd_dot + ref.xd_ddot) +
-                        c * (F.transpose() * dw.cwiseProduct(ref.xd_dot))};
+  VirtualControl vc;
+  vc.alpha = Finv * r - c * (F.transpose() * w);
+  vc.dalpha_dx1 = -k1 * Finv - c * (F.transpose() * dw.asDiagonal());
   vc.dalpha_dx1.block<3, 1>(1, 1) +=
       dHinv_dphi * r.tail<3>() - c * (dH_dphi.transpose() * w.tail<3>());
   vc.dalpha_dx1.block<3, 1>(1, 2) +=
       dHinv_dtheta * r.tail<3>() - c * (dH_dtheta.transpose() * w.tail<3>());
+  vc.dalpha_dt = Finv * (k1 * ref.xd_dot + ref.xd_ddot) +
+                 c * (F.transpose() * dw.cwiseProduct(ref.xd_dot));
   return vc;
 }
 
@@ -127,13 +125,13 @@ VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law l
 
 ClosedLoop::ClosedLoop(const ClosedLoopSpec& spec, Law law)
     : spec_(spec), plant_(simulated_plant(spec)), law_(law) {
+  kb1sq_ = spec.controller.kb1.cwiseAbs2();
   kb2sq_ = spec.controller.kb2.cwiseAbs2();
 }
 
-VirtualControl ClosedLoop::alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr,
-                                 Vec4* theta1_e1) const {
+VirtualControl ClosedLoop::alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr) const {
   return virtual_control_hand(spec_.controller.kb1, spec_.controller.k1, spec_.eps1, law_, x1, ref,
-                              tr, theta1_e1);
+                              tr);
 }
 
 void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, bool derivative) const {
@@ -148,17 +146,18 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, 
   const Trig tr(x1);
   const Mat4& F = tr.F;
 
-  // Theta1 e1 (e1 / (kb1^2 - e1^2) under blf, e1 under the quadratic law) from the virtual
-  // control, which divides it out the same way; Theta3 e2 and Theta3^-1.
-  Vec4 th1e1, th3e2, th3inv;
-  const VirtualControl vc = alpha(x1, ev.ref, tr, &th1e1);
+  const VirtualControl vc = alpha(x1, ev.ref, tr);
   ev.e1 = x1 - ev.ref.xd;
   ev.e2 = x2hat - vc.alpha;
 
+  // Theta1 e1, Theta3 e2 and Theta3^-1 (diagonal weights of the barrier terms).
+  Vec4 th1e1, th3e2, th3inv;
   if (law_ == Law::Blf) {
+    th1e1 = ev.e1.cwiseQuotient(kb1sq_ - ev.e1.cwiseAbs2());
     th3inv = kb2sq_ - ev.e2.cwiseAbs2();
     th3e2 = ev.e2.cwiseQuotient(th3inv);
   } else {
+    th1e1 = ev.e1;
     th3inv.setOnes();
     th3e2 = ev.e2;
   }
@@ -168,14 +167,13 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, 
   const Vec4 alphadot = A * x2hat + vc.dalpha_dt;
   const Vec4 tau_a = -k2 * ev.e2 - (0.5 * spec_.eps2) * (A * (A.transpose() * th3e2));  // (20)
   const Vec4 x1til = x1 - x1hat;
-  ev.f2hat = f2(J, x2hat);
-  const Vec4& f2hat = ev.f2hat;
+  const Vec4 f2hat = f2(J, x2hat);
   const Vec4 jbar_u = -f2hat - spec_.L2 * x1til + alphadot -
                       th3inv.cwiseProduct(F.transpose() * th1e1) + tau_a;
 
   // u = Jbar^-1 (...), Jbar = blockdiag(1/m, J^-1); Tm from u1 of eq. (5).
   ev.u(0) = m * jbar_u(0);
-  for (int i = 0; i < 3; ++i) ev.u(1 + i) = J(i) * jbar_u(1 + i);  // entry by entry: see gyroscopic()
+  ev.u.tail<3>() = J.cwiseProduct(jbar_u.tail<3>());
   ev.tilt = tr.cphi * tr.ctheta;
   ev.Tm = (ev.u(0) + m * spec_.airframe.gravity) / ev.tilt;
   if (!derivative) return;
@@ -183,8 +181,8 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, 
   // The plant's phi, theta are the measured ones (y = x1), so their sines are shared. The
   // plant is the simulated airframe (scenario.plant) under the scenario's disturbance; the
   // controller above used the nominal one.
-  const Vec3 tau(ev.u(1), ev.u(2), ev.u(3));
-  plant_rhs(plant_, s.data(), tr, ev.Tm, tau, spec_.disturbance, ev.dsdt.data());
+  ev.dsdt.head<8>() =
+      plant_rhs(plant_, s.head<8>(), tr, ev.Tm, ev.u.tail<3>(), spec_.disturbance);
   ev.dsdt.segment<4>(8) = F * x2hat + spec_.L1 * x1til;           // (6), first row
   ev.dsdt.segment<4>(12) = f2hat + jbar_u + spec_.L2 * x1til;     // (6), second row
 }

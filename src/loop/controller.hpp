@@ -16,10 +16,8 @@ inline const Airframe& simulated_plant(const ClosedLoopSpec& spec) {
 }
 
 /// The virtual control (12) and its derivatives by hand (the hot path).
-/// `theta1_e1`, when given, receives Theta1 e1 (the barrier weights it computes anyway).
 VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law,
-                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr,
-                                    Vec4* theta1_e1 = nullptr);
+                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr);
 /// The same by forward-mode AutoDiff: the independent route the hand derivation is tested on.
 VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law law,
                                   const Vec4& x1, const ReferenceSample& ref);
@@ -48,7 +46,6 @@ struct Eval {
   Vec4 u;  // (u1, tau_x, tau_y, tau_z)
   double Tm = 0.0;
   double tilt = 1.0;  // cos(phi) cos(theta) of the measured x1, for the monitor's domain check
-  Vec4 f2hat;  // f2(x2hat) with the nominal inertia, which the monitor's Lipschitz ratio reuses
   LoopState dsdt;
 };
 
@@ -58,8 +55,7 @@ class ClosedLoop {
  public:
   ClosedLoop(const ClosedLoopSpec& spec, Law law);
 
-  VirtualControl alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr,
-                       Vec4* theta1_e1 = nullptr) const;
+  VirtualControl alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr) const;
   void eval(double t, const LoopState& s, Eval& ev) const {
     eval(reference_at(spec_.scenario, t), s, ev);
   }
@@ -77,7 +73,7 @@ class ClosedLoop {
   const ClosedLoopSpec& spec_;
   const Airframe& plant_;  // simulated_plant(spec_)
   Law law_;
-  Vec4 kb2sq_;
+  Vec4 kb1sq_, kb2sq_;
 };
 
 }  // namespace helisynth::loop

@@ -10,30 +10,17 @@ namespace loop {
 // disturbance is not added at all, so that the nominal loop is bit for bit what it was.
 PlantState plant_rhs(const Airframe& airframe, const PlantState& x, const Trig& tr, double Tm,
                      const Vec3& tau, const Disturbance& disturbance) {
-  PlantState dx;
-  plant_rhs(airframe, x.data(), tr, Tm, tau, disturbance, dx.data());
-  return dx;
-}
-
-// Entry by entry (see gyroscopic()), in the operation order of the Eigen expressions it
-// replaced: moment = tau - w x (J w) (+ torque), H(Omega) w row by row.
-void plant_rhs(const Airframe& airframe, const double* x, const Trig& tr, double Tm,
-               const Vec3& tau, const Disturbance& disturbance, double* dx) {
-  const Vec3 w(x[5], x[6], x[7]);
+  const Vec3 w = x.tail<3>();
   double lift = tr.cphi * tr.ctheta * Tm - airframe.mass * airframe.gravity;
   if (disturbance.force != 0.0) lift += disturbance.force;
-  const Vec3 g = gyroscopic(airframe.inertia, w);
-  double moment[3] = {tau(0) - g(0), tau(1) - g(1), tau(2) - g(2)};
-  if (!disturbance.torque.isZero(0.0)) {
-    for (int i = 0; i < 3; ++i) moment[i] += disturbance.torque(i);
-  }
-  const Mat4& F = tr.F;
-  dx[0] = x[4];
-  dx[4] = lift / airframe.mass;
-  for (int i = 0; i < 3; ++i) {
-    dx[1 + i] = F(1 + i, 1) * w(0) + F(1 + i, 2) * w(1) + F(1 + i, 3) * w(2);
-    dx[5 + i] = moment[i] / airframe.inertia(i);
-  }
+  Vec3 moment = tau - gyroscopic(airframe.inertia, w);
+  if (!disturbance.torque.isZero(0.0)) moment += disturbance.torque;
+  PlantState dx;
+  dx(0) = x(4);
+  dx(4) = lift / airframe.mass;
+  dx.segment<3>(1) = tr.F.bottomRightCorner<3, 3>() * w;
+  dx.tail<3>() = moment.cwiseQuotient(airframe.inertia);
+  return dx;
 }
 
 }  // namespace loop

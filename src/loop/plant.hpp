@@ -15,25 +15,22 @@ using Mat4 = Eigen::Matrix4d;
 using PlantState = Eigen::Matrix<double, 8, 1>;  // h, phi, theta, psi, v, p, q, r
 
 /// w x (J w), the rigid-body term of (1) and of f2 in (5).
-/// Written out entry by entry, in the operation order of Eigen's cross(): the Vec3 inside a Vec4
-/// (x2.tail<3>()) is then read and written as doubles, not as 16-byte pairs straddling the ones
-/// just stored (a store-to-load forwarding stall on every call).
 inline Vec3 gyroscopic(const Vec3& inertia, const Vec3& w) {
-  const double j0 = inertia(0) * w(0), j1 = inertia(1) * w(1), j2 = inertia(2) * w(2);
-  return Vec3(w(1) * j2 - w(2) * j1, w(2) * j0 - w(0) * j2, w(0) * j1 - w(1) * j0);
+  return w.cross(inertia.cwiseProduct(w));
 }
 
 /// f2(x2) = (0, -J^-1 (w x J w)), eq. (5).
 inline Vec4 f2(const Vec3& inertia, const Vec4& x2) {
-  const double w0 = x2(1), w1 = x2(2), w2 = x2(3);
-  const double j0 = inertia(0) * w0, j1 = inertia(1) * w1, j2 = inertia(2) * w2;
-  return Vec4(0.0, -(w1 * j2 - w2 * j1) / inertia(0), -(w2 * j0 - w0 * j2) / inertia(1),
-              -(w0 * j1 - w1 * j0) / inertia(2));
+  Vec4 out;
+  out(0) = 0.0;
+  out.tail<3>() = -gyroscopic(inertia, x2.tail<3>()).cwiseQuotient(inertia);
+  return out;
 }
 
-/// f1(x1) = blockdiag(1, H(Omega)) of eq. (5), with tan(theta) = stheta / ctheta already divided out.
+/// f1(x1) = blockdiag(1, H(Omega)) of eq. (5), from the sines and cosines of phi, theta.
 template <typename T>
-Eigen::Matrix<T, 4, 4> f1_of_tan(const T& sphi, const T& cphi, const T& ctheta, const T& ttheta) {
+Eigen::Matrix<T, 4, 4> f1_of(const T& sphi, const T& cphi, const T& stheta, const T& ctheta) {
+  const T ttheta = stheta / ctheta;
   Eigen::Matrix<T, 4, 4> F;
   F << T(1), T(0), T(0), T(0),                    //
       T(0), T(1), sphi * ttheta, cphi * ttheta,  //
@@ -42,11 +39,6 @@ Eigen::Matrix<T, 4, 4> f1_of_tan(const T& sphi, const T& cphi, const T& ctheta, 
   return F;
 }
 
-/// f1(x1) = blockdiag(1, H(Omega)) of eq. (5), from the sines and cosines of phi, theta.
-template <typename T>
-Eigen::Matrix<T, 4, 4> f1_of(const T& sphi, const T& cphi, const T& stheta, const T& ctheta) {
-  return f1_of_tan(sphi, cphi, ctheta, T(stheta / ctheta));
-}
 /// f1(x1)^-1 = blockdiag(1, H^-1): the Euler-rate to body-rate map, in closed form.
 template <typename T>
 Eigen::Matrix<T, 4, 4> f1_inverse_of(const T& sphi, const T& cphi, const T& stheta,
@@ -63,19 +55,15 @@ Eigen::Matrix<T, 4, 4> f1_inverse_of(const T& sphi, const T& cphi, const T& sthe
 /// controller, the observer and the plant (all see the same measured angles, y = x1).
 struct Trig {
   double sphi, cphi, stheta, ctheta;
-  double ttheta;  // stheta / ctheta, which f1 and the controller's derivatives both use
   Mat4 F;
   explicit Trig(const Vec4& x1)
       : sphi(std::sin(x1(1))), cphi(std::cos(x1(1))), stheta(std::sin(x1(2))),
-        ctheta(std::cos(x1(2))), ttheta(stheta / ctheta), F(f1_of_tan(sphi, cphi, ctheta, ttheta)) {}
+        ctheta(std::cos(x1(2))), F(f1_of(sphi, cphi, stheta, ctheta)) {}
 };
 
 /// Plant (1) in its 8-state form, with the angles' trigonometry already evaluated; the
 /// disturbance force adds to cos(phi) cos(theta) Tm - m g, its torque to tau.
 PlantState plant_rhs(const Airframe& airframe, const PlantState& x, const Trig& tr, double Tm,
                      const Vec3& tau, const Disturbance& disturbance = {});
-/// The same into dx[0..7] from x[0..7] (the hot path: no 8-vector copied in or out).
-void plant_rhs(const Airframe& airframe, const double* x, const Trig& tr, double Tm,
-               const Vec3& tau, const Disturbance& disturbance, double* dx);
 
 }  // namespace helisynth::loop
