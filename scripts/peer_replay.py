@@ -38,14 +38,14 @@ def paper_problem_1ms():
 def scipy_replay(problem, loop, y0):
     """The user's loop: solve_ivp on the samples, then the bounds checked on them."""
     t_eval = np.arange(20001) * 1e-3
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     sol = solve_ivp(loop.rhs, (0.0, 20.0), y0, method="RK45", rtol=RTOL, atol=ATOL, t_eval=t_eval)
     c = loop.controller(sol.t, sol.y)
     held = bool(np.all(np.abs(c["e1"]) < loop.kb1[:, None]) and np.all(np.abs(c["e2"]) < loop.kb2[:, None]))
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     if sol.status != 0:
         raise SystemExit("solve_ivp failed: %s" % sol.message)
-    return seconds, sol, held
+    return seconds, cpu, sol, held
 
 
 def bench_replay_ms(bench):
@@ -63,7 +63,7 @@ def replay_timing(args):
                           {law: rcl.AlphaFunctions(law)})
     y0 = loop.initial_state(problem)
     bench = os.path.join(os.path.dirname(args.bench), "bench_replay")
-    sc_s, h_ms, h_cpu_ms, h_proc = [], [], [], []
+    sc_s, sc_cpu, h_ms, h_cpu_ms, h_proc = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "paper-1ms.json")
         with open(path, "w") as fh:
@@ -76,8 +76,9 @@ def replay_timing(args):
         summary = json.loads(p.stdout)
         h_final = np.loadtxt(csv, delimiter=",", skiprows=1)[-1, 1:17]
         for _ in range(args.replay_timing):
-            seconds, sol, held = scipy_replay(problem, loop, y0)
+            seconds, cpu, sol, held = scipy_replay(problem, loop, y0)
             sc_s.append(seconds)
+            sc_cpu.append(cpu)
             real, cpu = bench_replay_ms(bench)
             h_ms.append(real)
             h_cpu_ms.append(cpu)
@@ -87,7 +88,8 @@ def replay_timing(args):
     diff = float(np.max(np.abs(sol.y[:, -1] - h_final)))
     med = statistics.median
     out = {"runs": args.replay_timing,
-           "scipy_rk45_replay_ms": 1e3 * med(sc_s), "scipy_rhs_evals": int(sol.nfev),
+           "scipy_rk45_replay_ms": 1e3 * med(sc_s), "scipy_rk45_replay_cpu_ms": 1e3 * med(sc_cpu),
+           "scipy_rhs_evals": int(sol.nfev),
            "scipy_constraints_held": held,
            "helisynth_replay_ms": med(h_ms), "helisynth_replay_cpu_ms": med(h_cpu_ms),
            "helisynth_steps": summary["integration"]["steps"],
@@ -95,6 +97,7 @@ def replay_timing(args):
            "helisynth_simulate_process_ms": 1e3 * med(h_proc),
            "ratio_scipy_over_helisynth_replay": 1e3 * med(sc_s) / med(h_ms),
            "ratio_scipy_over_helisynth_process": med(sc_s) / med(h_proc),
+           "cpu_ratio_scipy_over_helisynth_replay": 1e3 * med(sc_cpu) / med(h_cpu_ms),
            "max_abs_final_state_difference": diff,
            "load_average": os.getloadavg()[0]}
     print(json.dumps(out, indent=1))
