@@ -1,11 +1,50 @@
 // helisynth: synthesise and certify observer gains for helicopter output-feedback control.
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.hpp"
 #include "helisynth/error.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  void (*setup)(CLI::App&, helisynth::cli::Runner&);
+};
+
+constexpr Command kCommands[] = {
+    {"synth", helisynth::cli::setup_synth},       {"verify", helisynth::cli::setup_verify},
+    {"simulate", helisynth::cli::setup_simulate}, {"export", helisynth::cli::setup_export},
+    {"import", helisynth::cli::setup_import},     {"frontier", helisynth::cli::setup_frontier},
+    {"envelope", helisynth::cli::setup_envelope}, {"tune", helisynth::cli::setup_tune},
+    {"sweep", helisynth::cli::setup_sweep},       {"merge", helisynth::cli::setup_merge},
+    {"clear", helisynth::cli::setup_clear},
+};
+
+// The subcommands this command line needs built. CLI11 constructs every option object of every
+// subcommand it is given (and destroys them at exit), which was the largest part of the start-up
+// CPU of a process that runs one: so only the subcommand named by the first argument that is not
+// an option is built, none for a lone --version, and all of them otherwise (--help lists them,
+// and a misspelt name gets CLI11's own message). Options precede no subcommand here: the top
+// level has only --help and --version, so the first non-option argument is the subcommand.
+std::vector<const Command*> commands_to_build(int argc, char** argv) {
+  std::vector<const Command*> all;
+  for (const Command& c : kCommands) all.push_back(&c);
+  if (argc == 2 && std::string(argv[1]) == "--version") return {};
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (!arg.empty() && arg[0] == '-') continue;
+    for (const Command& c : kCommands)
+      if (arg == c.name) return {&c};
+    return all;
+  }
+  return all;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace helisynth::cli;
@@ -30,17 +69,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("helisynth ") + HELISYNTH_VERSION);
   app.require_subcommand(1);
   Runner run;
-  setup_synth(app, run);
-  setup_verify(app, run);
-  setup_simulate(app, run);
-  setup_export(app, run);
-  setup_import(app, run);
-  setup_frontier(app, run);
-  setup_envelope(app, run);
-  setup_tune(app, run);
-  setup_sweep(app, run);
-  setup_merge(app, run);
-  setup_clear(app, run);
+  for (const Command* c : commands_to_build(argc, argv)) c->setup(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
