@@ -253,6 +253,18 @@ double inner(const std::vector<MatrixXd>& A, const std::vector<MatrixXd>& B, con
   return sum;
 }
 
+// Z = mu0 S^-1 (S^-1 from the Cholesky factors LS) with mu0 the least-squares fit of the dual
+// equations c + mu0 A(S^-1) = 0; `gradient` is the barrier's at z, c + A(S^-1).
+void start_dual(const VectorXd& gradient, const VectorXd& c, const std::vector<MatrixXd>& LS,
+                std::vector<MatrixXd>& Z) {
+  const VectorXd g0 = gradient - c;
+  const double mu0 = std::clamp(-c.dot(g0) / g0.squaredNorm(), 1e-6, 1e6);
+  for (std::size_t k = 0; k < Z.size(); ++k) {
+    dense::spd_inverse(LS[k], Z[k]);
+    Z[k] *= mu0;
+  }
+}
+
 }  // namespace
 
 PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, const PrimalDualSettings& s) {
@@ -276,13 +288,7 @@ PrimalDualOutcome primal_dual_feasibility(const Lmi& input, const VectorXd& z0, 
     out.message = "primal-dual start is not strictly feasible";
     return out;
   }
-  // Z = mu0 S^-1 with mu0 the least-squares fit of the dual equations c + mu0 A(S^-1) = 0.
-  const VectorXd g0 = f.gradient() - c;
-  const double mu0 = std::clamp(-c.dot(g0) / g0.squaredNorm(), 1e-6, 1e6);
-  for (std::size_t k = 0; k < K; ++k) {
-    dense::spd_inverse(LS[k], Z[k]);
-    Z[k] *= mu0;
-  }
+  start_dual(f.gradient(), c, LS, Z);
   for (int it = 0; it <= s.max_iterations; ++it) {
     if (!inside) {
       out.message = "primal-dual iterate left the domain";
