@@ -3,25 +3,26 @@
 #include <algorithm>
 #include <cstddef>
 
-extern "C" {
-// BLAS and LAPACK (OpenBLAS's), Fortran calling convention with hidden string lengths.
-void dgemm_(const char* ta, const char* tb, const int* m, const int* n, const int* k, const double* alpha,
-            const double* a, const int* lda, const double* b, const int* ldb, const double* beta, double* c,
-            const int* ldc, std::size_t, std::size_t);
-void dtrsm_(const char* side, const char* uplo, const char* ta, const char* diag, const int* m, const int* n,
-            const double* alpha, const double* a, const int* lda, double* b, const int* ldb, std::size_t,
-            std::size_t, std::size_t, std::size_t);
-void dtrmm_(const char* side, const char* uplo, const char* ta, const char* diag, const int* m, const int* n,
-            const double* alpha, const double* a, const int* lda, double* b, const int* ldb, std::size_t,
-            std::size_t, std::size_t, std::size_t);
-void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
-void dpotri_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
-}
+#include "solver/lapack.hpp"
 
 namespace helisynth::detail::dense {
 namespace {
 
 int rows(const Eigen::MatrixXd& A) { return static_cast<int>(A.rows()); }
+
+// B = op(L)^-1 B, B op(L)^-1 (dtrsm) or op(L) B, B op(L) (dtrmm): the two share their arguments.
+using TriangularRoutine = void (*)(const char*, const char*, const char*, const char*, const int*, const int*,
+                                   const double*, const double*, const int*, double*, const int*, std::size_t,
+                                   std::size_t, std::size_t, std::size_t);
+
+void triangular(TriangularRoutine routine, bool left, bool trans, const Eigen::MatrixXd& L, Eigen::MatrixXd& B) {
+  const int m = rows(B), n = static_cast<int>(B.cols());
+  if (m == 0 || n == 0) return;
+  const char side = left ? 'L' : 'R', uplo = 'L', ta = trans ? 'T' : 'N', diag = 'N';
+  const double one = 1.0;
+  const int ldl = rows(L);
+  routine(&side, &uplo, &ta, &diag, &m, &n, &one, L.data(), &ldl, B.data(), &m, 1, 1, 1, 1);
+}
 
 }  // namespace
 
@@ -50,21 +51,11 @@ bool cholesky(const Eigen::MatrixXd& A, Eigen::MatrixXd& L) {
 }
 
 void trsm(bool left, bool trans, const Eigen::MatrixXd& L, Eigen::MatrixXd& B) {
-  const int m = rows(B), n = static_cast<int>(B.cols());
-  if (m == 0 || n == 0) return;
-  const char side = left ? 'L' : 'R', uplo = 'L', ta = trans ? 'T' : 'N', diag = 'N';
-  const double one = 1.0;
-  const int ldl = rows(L);
-  dtrsm_(&side, &uplo, &ta, &diag, &m, &n, &one, L.data(), &ldl, B.data(), &m, 1, 1, 1, 1);
+  triangular(dtrsm_, left, trans, L, B);
 }
 
 void trmm(bool left, bool trans, const Eigen::MatrixXd& L, Eigen::MatrixXd& B) {
-  const int m = rows(B), n = static_cast<int>(B.cols());
-  if (m == 0 || n == 0) return;
-  const char side = left ? 'L' : 'R', uplo = 'L', ta = trans ? 'T' : 'N', diag = 'N';
-  const double one = 1.0;
-  const int ldl = rows(L);
-  dtrmm_(&side, &uplo, &ta, &diag, &m, &n, &one, L.data(), &ldl, B.data(), &m, 1, 1, 1, 1);
+  triangular(dtrmm_, left, trans, L, B);
 }
 
 void spd_inverse(const Eigen::MatrixXd& L, Eigen::MatrixXd& Ainv) {

@@ -2,12 +2,7 @@
 
 #include <cstddef>
 
-extern "C" {
-// LAPACK (OpenBLAS's), Fortran calling convention with hidden string lengths.
-void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
-void dpotrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda, double* b,
-             const int* ldb, int* info, std::size_t);
-}
+#include "solver/lapack.hpp"
 
 namespace helisynth::detail {
 

@@ -11,16 +11,7 @@
 #include <type_traits>
 #include <vector>
 
-extern "C" {
-// LAPACK (OpenBLAS), Fortran calling convention with gfortran's hidden string lengths.
-void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t);
-void dpotrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda, double* b,
-             const int* ldb, int* info, std::size_t);
-void dsytrf_(const char* uplo, const int* n, double* a, const int* lda, int* ipiv, double* work, const int* lwork,
-             int* info, std::size_t);
-void dsytrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda, const int* ipiv,
-             double* b, const int* ldb, int* info, std::size_t);
-}
+#include "solver/lapack.hpp"
 
 namespace helisynth::detail {
 namespace {
