@@ -78,6 +78,12 @@ endforeach()
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
 # MODEL.md section 8: a campaign's draws lo + (hi - lo) * U are separately rounded operations.
 set_source_files_properties(${PROJECT_SOURCE_DIR}/src/studies/campaign_draws.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The replay's hot path is written in plain doubles so that no load straddles two stores
+# (src/loop/f1_products.hpp); GCC's vectorizers would pair them up again. Exact arithmetic
+# either way: the flag changes speed, not results. Without the precompiled header, whose
+# optimisation settings GCC would apply to these files' functions instead.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/loop/controller.cpp ${PROJECT_SOURCE_DIR}/src/loop/plant.cpp
+  PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(helisynth_core
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)

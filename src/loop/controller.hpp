@@ -2,6 +2,7 @@
 // Internal: observer (6) and the output-feedback controller (12), (20) of MODEL.md sections 3
 // and 5, as one 16-state ODE right-hand side (plant x, x1hat, x2hat).
 #include "helisynth/closed_loop.hpp"
+#include "loop/f1_products.hpp"
 #include "loop/plant.hpp"
 
 namespace helisynth::loop {
@@ -15,9 +16,17 @@ inline const Airframe& simulated_plant(const ClosedLoopSpec& spec) {
   return unset ? spec.airframe : spec.plant;
 }
 
-/// The virtual control (12) and its derivatives by hand (the hot path).
-VirtualControl virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law,
-                                    const Vec4& x1, const ReferenceSample& ref, const Trig& tr);
+/// The virtual control (12) and its derivatives by hand (the hot path), with the two
+/// barrier terms the controller (20) reuses: Theta1 e1 and f1^T Theta1 e1.
+struct HandControl {
+  double alpha[4];
+  BlockDiagonal dalpha_dx1;
+  double dalpha_dt[4];
+  double theta1_e1[4], f1t_theta1_e1[4];
+  VirtualControl virtual_control() const;
+};
+void virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law, const double* x1,
+                          const ReferenceSample& ref, const Trig& tr, HandControl& out);
 /// The same by forward-mode AutoDiff: the independent route the hand derivation is tested on.
 VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law law,
                                   const Vec4& x1, const ReferenceSample& ref);
@@ -46,6 +55,7 @@ struct Eval {
   Vec4 u;  // (u1, tau_x, tau_y, tau_z)
   double Tm = 0.0;
   double tilt = 1.0;  // cos(phi) cos(theta) of the measured x1, for the monitor's domain check
+  Vec4 f2hat;         // f2(x2hat), which the monitor's Lipschitz ratio reads
   LoopState dsdt;
 };
 
@@ -55,7 +65,7 @@ class ClosedLoop {
  public:
   ClosedLoop(const ClosedLoopSpec& spec, Law law);
 
-  VirtualControl alpha(const Vec4& x1, const ReferenceSample& ref, const Trig& tr) const;
+  void alpha(const double* x1, const ReferenceSample& ref, const Trig& tr, HandControl& out) const;
   void eval(double t, const LoopState& s, Eval& ev) const {
     eval(reference_at(spec_.scenario, t), s, ev);
   }
@@ -73,7 +83,7 @@ class ClosedLoop {
   const ClosedLoopSpec& spec_;
   const Airframe& plant_;  // simulated_plant(spec_)
   Law law_;
-  Vec4 kb1sq_, kb2sq_;
+  Vec4 kb2sq_;
 };
 
 }  // namespace helisynth::loop

@@ -195,8 +195,11 @@ void Monitor::record(double t, const LoopState& s, const Eval& ev) {
   // above 1 means the bound the certificate was proven under did not hold along this run.
   const double bound = spec.M1 * x1til.squaredNorm() + spec.M2 * x2til.squaredNorm();
   if (bound > 0.0) {
-    const Vec4 F = f2(spec.airframe.inertia, s.segment<4>(4)) -
-                   f2(spec.airframe.inertia, s.segment<4>(12));
+    double f2x[4];
+    f2(spec.airframe.inertia, s.data() + 4, f2x);
+    Vec4 F;
+    store4(F, f2x);
+    F -= ev.f2hat;  // ev is at s
     summary_.max_lipschitz_ratio = std::max(summary_.max_lipschitz_ratio, F.squaredNorm() / bound);
   }
 }

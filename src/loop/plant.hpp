@@ -14,19 +14,6 @@ using Vec4 = Eigen::Vector4d;
 using Mat4 = Eigen::Matrix4d;
 using PlantState = Eigen::Matrix<double, 8, 1>;  // h, phi, theta, psi, v, p, q, r
 
-/// w x (J w), the rigid-body term of (1) and of f2 in (5).
-inline Vec3 gyroscopic(const Vec3& inertia, const Vec3& w) {
-  return w.cross(inertia.cwiseProduct(w));
-}
-
-/// f2(x2) = (0, -J^-1 (w x J w)), eq. (5).
-inline Vec4 f2(const Vec3& inertia, const Vec4& x2) {
-  Vec4 out;
-  out(0) = 0.0;
-  out.tail<3>() = -gyroscopic(inertia, x2.tail<3>()).cwiseQuotient(inertia);
-  return out;
-}
-
 /// f1(x1) = blockdiag(1, H(Omega)) of eq. (5), from the sines and cosines of phi, theta.
 template <typename T>
 Eigen::Matrix<T, 4, 4> f1_of(const T& sphi, const T& cphi, const T& stheta, const T& ctheta) {
@@ -51,19 +38,26 @@ Eigen::Matrix<T, 4, 4> f1_inverse_of(const T& sphi, const T& cphi, const T& sthe
   return F;
 }
 
-/// Sines and cosines of phi, theta and f1(x1): computed once per evaluation and shared by the
-/// controller, the observer and the plant (all see the same measured angles, y = x1).
+/// Sines and cosines of phi, theta and the entries of H(Omega) in f1(x1) = blockdiag(1, H):
+/// computed once per evaluation and shared by the controller, the observer and the plant (all
+/// see the same measured angles, y = x1). H = [1 h12 h13; 0 cphi -sphi; 0 h32 h33].
 struct Trig {
   double sphi, cphi, stheta, ctheta;
-  Mat4 F;
-  explicit Trig(const Vec4& x1)
-      : sphi(std::sin(x1(1))), cphi(std::cos(x1(1))), stheta(std::sin(x1(2))),
-        ctheta(std::cos(x1(2))), F(f1_of(sphi, cphi, stheta, ctheta)) {}
+  double ttheta, sec;         // stheta / ctheta, 1 / ctheta
+  double h12, h13, h32, h33;  // sphi ttheta, cphi ttheta, sphi / ctheta, cphi / ctheta
+  Trig(double phi, double theta)
+      : sphi(std::sin(phi)), cphi(std::cos(phi)), stheta(std::sin(theta)), ctheta(std::cos(theta)),
+        ttheta(stheta / ctheta), sec(1.0 / ctheta), h12(sphi * ttheta), h13(cphi * ttheta),
+        h32(sphi / ctheta), h33(cphi / ctheta) {}
+  explicit Trig(const Vec4& x1) : Trig(x1(1), x1(2)) {}
+  /// f1(x1) as a matrix (the same entries as f1_of).
+  Mat4 F() const { return f1_of(sphi, cphi, stheta, ctheta); }
 };
 
 /// Plant (1) in its 8-state form, with the angles' trigonometry already evaluated; the
-/// disturbance force adds to cos(phi) cos(theta) Tm - m g, its torque to tau.
-PlantState plant_rhs(const Airframe& airframe, const PlantState& x, const Trig& tr, double Tm,
-                     const Vec3& tau, const Disturbance& disturbance = {});
+/// disturbance force adds to cos(phi) cos(theta) Tm - m g, its torque to tau. Plain arrays:
+/// x and dx hold 8 values, tau 3 (the hot path; loop/f1_products.hpp says why).
+void plant_rhs(const Airframe& airframe, const double* x, const Trig& tr, double Tm,
+               const double* tau, const Disturbance& disturbance, double* dx);
 
 }  // namespace helisynth::loop
