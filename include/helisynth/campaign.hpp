@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -149,6 +150,7 @@ class CampaignPlan : public BatchPlan {
   std::vector<std::vector<double>> spec_;  // LO, HI as typed
   CampaignOptions options_;
   std::size_t draws_ = 0;
+  std::shared_ptr<const SampleReference> sample_reference_;  // of the nominal scenario
 };
 
 /// The record of a replay: index, values, constraints_held, decided, failure, off_nominal,

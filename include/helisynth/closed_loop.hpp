@@ -4,6 +4,7 @@
 // baseline (Theta1 = Theta3 = I). The controller sees only x1, the observer state and xd.
 #include <array>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -44,6 +45,13 @@ struct IntegrationInfo {
   double max_error_estimate = 0.0;
 };
 
+/// The reference xd, xd', xd'' at every sample time of a scenario (its reference, step and
+/// horizon), computed once by sample_reference() so that the replays of a campaign share it.
+/// Defined in src/loop/integrator.hpp.
+struct SampleReference;
+/// Null when the scenario has more than 200,000 samples (the table would pass 19 MB).
+std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario);
+
 /// Everything the closed loop needs, resolved: gains and eps1, eps2 come from a certificate
 /// (solved values) or from the problem (fixed values and `gains`).
 struct ClosedLoopSpec {
@@ -67,6 +75,11 @@ struct ClosedLoopSpec {
   // The attitude box of the sound form (lmi.lipschitz.attitude): the measured phi, theta must
   // stay in it, or the run has left the certified domain.
   std::optional<Eigen::Vector2d> attitude_box;
+  // Optional: the reference at the sample times, made by sample_reference() for a scenario; a
+  // replay uses it only when that scenario's reference, step and horizon are this one's (else
+  // it is ignored). Its values are the ones the replay would compute, bit for bit: it saves
+  // three sines and cosines per sample, nothing else.
+  std::shared_ptr<const SampleReference> sample_reference;
 };
 
 /// One sample of the trajectory (for --csv and plots).

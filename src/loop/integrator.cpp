@@ -86,6 +86,13 @@ class System {
     return point_.ev;
   }
 
+  /// The reference at t is already known (a sample's, from SampleReference).
+  void know_reference(double t, const ReferenceSample& ref) {
+    ref_ = ref;
+    ref_t_ = t;
+    has_ref_ = true;
+  }
+
  private:
   struct Slot {
     Eval ev;
@@ -119,6 +126,7 @@ class SampleGrid {
  public:
   SampleGrid(double step, double horizon) : step_(step), horizon_(horizon) {}
   bool done() const { return done_; }
+  long index() const { return k_; }
   double next() const {
     const double t = static_cast<double>(k_) * step_;
     return t < horizon_ * (1 - 1e-12) ? t : horizon_;
@@ -133,6 +141,20 @@ class SampleGrid {
   long k_ = 0;
   bool done_ = false;
 };
+
+// The table of `spec.sample_reference` when it was made for this scenario.
+const SampleReference* usable_table(const ClosedLoopSpec& spec) {
+  const SampleReference* table = spec.sample_reference.get();
+  return table && table->matches(spec.scenario) ? table : nullptr;
+}
+
+// Tells `system` the reference at sample time ts when the table has it: ts is the grid's
+// next time exactly (not a step end just before it).
+void know_sample_reference(System& system, const SampleReference* table, const SampleGrid& grid,
+                           double ts) {
+  const auto k = static_cast<std::size_t>(grid.index());
+  if (table && k < table->at.size() && ts == grid.next()) system.know_reference(ts, table->at[k]);
+}
 
 // Checks one point; on a failure, bisects on `state_at` between the last point that passed,
 // t_ok, and t, so that the failure is reported where it first happens (to 1e-12 s relative).
@@ -180,9 +202,11 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
   System system(loop);
   ErrorRecord errors;
   const LoopState s0 = loop.initial_state();
+  SampleGrid grid(sc.step, t_end);
+  const SampleReference* table = usable_table(loop.spec());
+  know_sample_reference(system, table, grid, 0.0);
   const Eval& ev0 = system.at(0.0, s0);
   const bool ok0 = monitor.check(0.0, s0, ev0, true);
-  SampleGrid grid(sc.step, t_end);
   if (on_sample) on_sample(0.0, s0, ev0);
   ++summary.samples;
   grid.advance();
@@ -232,6 +256,7 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
       bool ok = true;
       while (ok && !grid.done() && grid.next() <= t_new + t_tol) {
         const double ts = std::min(grid.next(), t_new);
+        know_sample_reference(system, table, grid, ts);
         LoopState x;
         if (ts == t_new) {
           x = dense.current_state();
@@ -319,3 +344,34 @@ void run_rk4(const ClosedLoop& loop, const SimulationSettings& settings, Monitor
 }
 
 }  // namespace helisynth::loop
+
+namespace helisynth {
+
+bool SampleReference::matches(const Scenario& scenario) const {
+  for (std::size_t i = 0; i < 4; ++i) {
+    const ReferenceChannel &a = reference[i], &b = scenario.reference[i];
+    if (a.offset != b.offset || a.amplitude != b.amplitude || a.frequency != b.frequency ||
+        a.phase != b.phase) {
+      return false;
+    }
+  }
+  return step == scenario.step && horizon == scenario.horizon;
+}
+
+std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario) {
+  constexpr double kMaxSamples = 200000;
+  if (!(scenario.step > 0.0 && scenario.horizon >= 0.0 && scenario.horizon / scenario.step < kMaxSamples)) {
+    return nullptr;
+  }
+  auto table = std::make_shared<SampleReference>();
+  table->reference = scenario.reference;
+  table->step = scenario.step;
+  table->horizon = scenario.horizon;
+  const loop::Reference reference(scenario);
+  for (loop::SampleGrid grid(scenario.step, scenario.horizon); !grid.done(); grid.advance()) {
+    reference.at(grid.next(), table->at.emplace_back());
+  }
+  return table;
+}
+
+}  // namespace helisynth

@@ -48,13 +48,6 @@ std::optional<Failure> actuator_failure(double t, const Eval& ev, const Actuator
   return std::nullopt;
 }
 
-// Thrust: |Tm - c| / h with c, h the centre and half-width of [min, max]; torque: |tau_i| / limit.
-ActuatorRatio actuator_ratio(const Eval& ev, const ActuatorLimits& limits) {
-  const double c = 0.5 * (limits.thrust_min + limits.thrust_max);
-  const double h = 0.5 * (limits.thrust_max - limits.thrust_min);
-  return ActuatorRatio{std::abs(ev.Tm - c) / h, ev.u.tail<3>().cwiseAbs().cwiseQuotient(limits.torque)};
-}
-
 }  // namespace
 
 // Order: the plant state, the plant's domain, e1 (which needs only x1 and xd, so an e1 on its
@@ -153,9 +146,24 @@ void Monitor::give_up(double t, const std::string& reason) {
   stop_ = Failure{t, "", FailureKind::Integration, reason};
 }
 
+// The ratios from the peaks of their numerators (actuators: thrust |Tm - c| / h with c, h the
+// centre and half-width of [min, max], torque |tau_i| / limit): division by a positive bound is monotone, so
+// max_t(a) / b is max_t(a / b) to the bit, at one division per run instead of one per point.
 void Monitor::finish() {
   summary_.failure = stop_ ? stop_ : first_violation_;
   summary_.constraints_held = !summary_.failure;
+  const ClosedLoopSpec& spec = loop_.spec();
+  summary_.max_e1_ratio = peak_e1_.cwiseQuotient(spec.controller.kb1);
+  summary_.max_e2_ratio = peak_e2_.cwiseQuotient(spec.controller.kb2);
+  if (spec.rate_box) summary_.max_rate_ratio = peak_rate_.cwiseQuotient(*spec.rate_box);
+  if (peak_attitude_) summary_.max_attitude_ratio = peak_attitude_->cwiseQuotient(*spec.attitude_box);
+  if (actuator_seen_) {
+    const double half = 0.5 * (spec.limits->thrust_max - spec.limits->thrust_min);
+    ActuatorRatio& peak = summary_.max_actuator_ratio ? *summary_.max_actuator_ratio
+                                                      : summary_.max_actuator_ratio.emplace();
+    peak.thrust = peak_thrust_ / half;
+    peak.torque = peak_torque_.cwiseQuotient(spec.limits->torque);
+  }
 }
 
 void Monitor::record(double t, const LoopState& s, const Eval& ev) {
@@ -163,33 +171,26 @@ void Monitor::record(double t, const LoopState& s, const Eval& ev) {
   summary_.t_end = t;
   if (ev.e1.allFinite()) {
     summary_.final_abs_e1 = ev.e1.cwiseAbs();
-    summary_.max_e1_ratio =
-        summary_.max_e1_ratio.cwiseMax(ev.e1.cwiseAbs().cwiseQuotient(spec.controller.kb1));
+    peak_e1_ = peak_e1_.cwiseMax(summary_.final_abs_e1);
   }
   if (!s.allFinite()) return;
   const Vec4 x1til = s.segment<4>(0) - s.segment<4>(8);
   const Vec4 x2til = s.segment<4>(4) - s.segment<4>(12);
   summary_.final_abs_x2til = x2til.cwiseAbs();
-  if (ev.e2.allFinite()) {
-    summary_.max_e2_ratio =
-        summary_.max_e2_ratio.cwiseMax(ev.e2.cwiseAbs().cwiseQuotient(spec.controller.kb2));
-  }
+  if (ev.e2.allFinite()) peak_e2_ = peak_e2_.cwiseMax(ev.e2.cwiseAbs());
   if (ev.u.allFinite()) summary_.max_abs_u = summary_.max_abs_u.cwiseMax(ev.u.cwiseAbs());
   if (spec.limits && ev.u.allFinite() && std::isfinite(ev.Tm)) {
-    const ActuatorRatio r = actuator_ratio(ev, *spec.limits);
-    ActuatorRatio& peak = summary_.max_actuator_ratio ? *summary_.max_actuator_ratio
-                                                      : summary_.max_actuator_ratio.emplace();
-    peak.thrust = std::max(peak.thrust, r.thrust);
-    peak.torque = peak.torque.cwiseMax(r.torque);
+    const double centre = 0.5 * (spec.limits->thrust_min + spec.limits->thrust_max);
+    peak_thrust_ = std::max(peak_thrust_, std::abs(ev.Tm - centre));
+    peak_torque_ = peak_torque_.cwiseMax(ev.u.tail<3>().cwiseAbs());
+    actuator_seen_ = true;
   }
   if (spec.rate_box) {
-    const Vec3 w = s.segment<3>(5).cwiseAbs().cwiseMax(s.segment<3>(13).cwiseAbs());
-    summary_.max_rate_ratio = summary_.max_rate_ratio.cwiseMax(w.cwiseQuotient(*spec.rate_box));
+    peak_rate_ = peak_rate_.cwiseMax(s.segment<3>(5).cwiseAbs().cwiseMax(s.segment<3>(13).cwiseAbs()));
   }
   if (spec.attitude_box) {
-    const Eigen::Vector2d a = s.segment<2>(1).cwiseAbs().cwiseQuotient(*spec.attitude_box);
-    summary_.max_attitude_ratio =
-        summary_.max_attitude_ratio ? summary_.max_attitude_ratio->cwiseMax(a) : a;
+    const Eigen::Vector2d a = s.segment<2>(1).cwiseAbs();
+    peak_attitude_ = peak_attitude_ ? peak_attitude_->cwiseMax(a) : a;
   }
   // The LMI assumes |F|^2 <= M1 |x1til|^2 + M2 |x2til|^2 with F = f2(x2) - f2(x2hat); a ratio
   // above 1 means the bound the certificate was proven under did not hold along this run.

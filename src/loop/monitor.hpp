@@ -33,6 +33,13 @@ class Monitor {
   SimulationSummary& summary_;
   std::optional<Failure> stop_;
   std::optional<Failure> first_violation_;
+  // The numerators of the summary's ratios at their peaks so far (finish() divides).
+  Vec4 peak_e1_ = Vec4::Zero(), peak_e2_ = Vec4::Zero();  // |e1|, |e2|
+  Vec3 peak_rate_ = Vec3::Zero();                          // max(|w|, |what|)
+  std::optional<Eigen::Vector2d> peak_attitude_;           // |phi|, |theta|
+  double peak_thrust_ = 0.0;                               // |Tm - centre of the thrust range|
+  Vec3 peak_torque_ = Vec3::Zero();                        // |tau|
+  bool actuator_seen_ = false;
 };
 
 }  // namespace helisynth::loop

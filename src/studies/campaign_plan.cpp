@@ -104,6 +104,14 @@ CampaignPlan::CampaignPlan(CampaignSource source, std::vector<Uncertain> uncerta
   if (draws_ > kMaxDrawsPerSample) {
     throw InputError("", "clear: " + std::to_string(draws_) + " draws per sample, more than MODEL.md's 65536");
   }
+  // The nominal scenario's reference at its sample times, shared by every replay whose
+  // reference, step and horizon the draws leave as they are (the others compute their own).
+  try {
+    const Problem nominal = problem_from_json(source_.problem);
+    if (nominal.scenario) sample_reference_ = sample_reference(*nominal.scenario);
+  } catch (const InputError&) {
+    // Each sample reports what is wrong with its problem in its record.
+  }
 }
 
 std::vector<json> CampaignPlan::values(std::size_t index) const {
@@ -137,7 +145,9 @@ json CampaignPlan::sample_document(std::size_t index) const { return document_at
 
 ClosedLoopSpec CampaignPlan::spec_of(const json& document) const {
   const Problem problem = problem_from_json(document);
-  return make_closed_loop_spec(problem, source_.L1, source_.L2, source_.eps1, source_.eps2);
+  ClosedLoopSpec spec = make_closed_loop_spec(problem, source_.L1, source_.L2, source_.eps1, source_.eps2);
+  spec.sample_reference = sample_reference_;
+  return spec;
 }
 
 SimulationSettings CampaignPlan::settings_of(const ClosedLoopSpec& spec) const {
