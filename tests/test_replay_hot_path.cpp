@@ -179,6 +179,9 @@ TEST(SampleReference, ATableMadeForAnotherScenarioIsIgnored) {
   ASSERT_FALSE(spec.sample_reference->matches(spec.scenario));
   EXPECT_EQ(summary_text(helisynth::simulate(spec, {})), own);
   other = spec.scenario;
+  other.reference[0].phase = -0.0;  // equal to +0 as a number, not as the bits xd is made of
+  ASSERT_FALSE(helisynth::sample_reference(other)->matches(spec.scenario));
+  other = spec.scenario;
   other.step = 2e-3;
   spec.sample_reference = helisynth::sample_reference(other);
   EXPECT_FALSE(spec.sample_reference->matches(spec.scenario));

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -347,15 +348,17 @@ void run_rk4(const ClosedLoop& loop, const SimulationSettings& settings, Monitor
 
 namespace helisynth {
 
+// Bit for bit (memcmp), so that -0 and +0, which give different signs of zero in xd, differ too.
 bool SampleReference::matches(const Scenario& scenario) const {
+  const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
   for (std::size_t i = 0; i < 4; ++i) {
     const ReferenceChannel &a = reference[i], &b = scenario.reference[i];
-    if (a.offset != b.offset || a.amplitude != b.amplitude || a.frequency != b.frequency ||
-        a.phase != b.phase) {
+    if (!same(a.offset, b.offset) || !same(a.amplitude, b.amplitude) ||
+        !same(a.frequency, b.frequency) || !same(a.phase, b.phase)) {
       return false;
     }
   }
-  return step == scenario.step && horizon == scenario.horizon;
+  return same(step, scenario.step) && same(horizon, scenario.horizon);
 }
 
 std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario) {
