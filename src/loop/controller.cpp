@@ -54,17 +54,16 @@ Weight barrier_weight(Law law, double kb, double e) {
 // blockdiag(1, 3 x 3) and its entries are written out (loop/f1_products.hpp says in what order).
 VirtualControl HandControl::virtual_control() const {
   VirtualControl vc;
-  vc.alpha = Vec4(alpha[0], alpha[1], alpha[2], alpha[3]);
+  vc.alpha = Eigen::Map<const Vec4>(alpha);
   vc.dalpha_dx1 = dalpha_dx1.matrix();
-  vc.dalpha_dt = Vec4(dalpha_dt[0], dalpha_dt[1], dalpha_dt[2], dalpha_dt[3]);
+  vc.dalpha_dt = Eigen::Map<const Vec4>(dalpha_dt);
   return vc;
 }
 
 void virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law, const double* x1,
                           const ReferenceSample& ref, const Trig& tr, HandControl& out) {
   const double c = 0.5 * eps1;
-  double r[4], dw[4];
-  double* w = out.theta1_e1;
+  double r[4], w[4], dw[4];
   for (int i = 0; i < 4; ++i) {
     const double e1 = x1[i] - ref.xd(i);
     r[i] = -k1 * e1 + ref.xd_dot(i);
@@ -84,7 +83,7 @@ void virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law, cons
   BlockDiagonal& d = out.dalpha_dx1;
   d.b00 = -k1 - c * dw[0];
   d.B[0][0] = -k1 - c * dw[1];
-  d.B[0][1] = 0.0;
+  d.B[0][1] = -ct * r[3];  // f1^-1 and f1^T have zeros there: only the theta term below
   d.B[0][2] = -k1 * -st;
   d.B[1][0] = -(c * (tr.h12 * dw[1]));
   d.B[1][1] = -k1 * cp - c * (cp * dw[2]);
@@ -98,7 +97,6 @@ void virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law, cons
                c * (((cp * tt) * w[1] + -sp * w[2]) + (cp * sec) * w[3]);
   d.B[2][0] += (-cp * r[2] + (-sp * ct) * r[3]) -
                c * (((-sp * tt) * w[1] + -cp * w[2]) + (-sp * sec) * w[3]);
-  d.B[0][1] = -ct * r[3];
   d.B[1][1] += (-sp * st) * r[3] - c * ((sp * sec * sec) * w[1] + (sp * tt * sec) * w[3]);
   d.B[2][1] += (-cp * st) * r[3] - c * ((cp * sec * sec) * w[1] + (cp * tt * sec) * w[3]);
 
@@ -244,7 +242,7 @@ LoopState ClosedLoop::initial_state() const {
       s.segment<4>(8) = x1;
       HandControl hc;
       alpha(x1.data(), reference_at(sc, 0.0), Trig(x1), hc);
-      s.segment<4>(12) = Vec4(hc.alpha[0], hc.alpha[1], hc.alpha[2], hc.alpha[3]);
+      s.segment<4>(12) = Eigen::Map<const Vec4>(hc.alpha);
       break;
     }
     case ObserverInit::Explicit:

@@ -16,13 +16,13 @@ inline const Airframe& simulated_plant(const ClosedLoopSpec& spec) {
   return unset ? spec.airframe : spec.plant;
 }
 
-/// The virtual control (12) and its derivatives by hand (the hot path), with the two
-/// barrier terms the controller (20) reuses: Theta1 e1 and f1^T Theta1 e1.
+/// The virtual control (12) and its derivatives by hand (the hot path), with the
+/// barrier term the controller (20) reuses, f1^T Theta1 e1.
 struct HandControl {
   double alpha[4];
   BlockDiagonal dalpha_dx1;
   double dalpha_dt[4];
-  double theta1_e1[4], f1t_theta1_e1[4];
+  double f1t_theta1_e1[4];
   VirtualControl virtual_control() const;
 };
 void virtual_control_hand(const Vec4& kb1, double k1, double eps1, Law law, const double* x1,
