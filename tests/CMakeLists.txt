@@ -49,6 +49,13 @@ add_test(NAME campaign_reference
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/reference_campaign.py --check)
 set_tests_properties(campaign_reference PROPERTIES TIMEOUT 120)
 
+# A replay's verdict does not depend on the processor's libm variant (FMA or plain, chosen by
+# glibc at load time): synth under one and verify under the other; legacy certificates replayed
+# in libm's arithmetic. Skipped (77) on a processor without FMA, where there is one variant.
+add_test(NAME portable_arithmetic
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/portable_arithmetic.py $<TARGET_FILE:helisynth>)
+set_tests_properties(portable_arithmetic PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
 # The layers of src/ as docs/ARCHITECTURE.md names them, and the Newton-engine option (issue 20).
 add_test(NAME layout COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.py)
 set_tests_properties(layout PROPERTIES TIMEOUT 600)

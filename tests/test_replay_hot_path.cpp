@@ -41,7 +41,7 @@ class HotPath : public ::testing::Test {
   }
   Vec4 any4() { return Vec4(any(3), any(3), any(3), any(3)); }
   // Angles inside |theta| < pi/2, as the monitor keeps them.
-  Trig any_trig() { return Trig(any(3.0), any(1.5)); }
+  Trig any_trig() { return Trig(any(3.0), any(1.5), helisynth::Arithmetic::Portable); }
   BlockDiagonal any_block_diagonal() {
     BlockDiagonal d;
     d.b00 = any(5);

@@ -22,6 +22,15 @@ namespace helisynth {
 /// estimate exceeds the tolerance the run gives no verdict (an integration failure).
 enum class Integrator { Dopri5, Rk4 };
 
+/// The arithmetic of a replay's sines, cosines and step-size roots (integration.arithmetic).
+/// portable (the default): helisynth's own, in IEEE double operations only
+/// (src/loop/portable_math.hpp), so a replay gives the same bits on every x86-64 processor.
+/// libm: the C library's sin, cos and pow, as replays were made before this setting existed
+/// (a certificate or campaign that records none); glibc chooses an FMA or a plain variant of
+/// them at load time and the two differ in the last bit of a few results in 10,000, so such a
+/// replay can differ between processors.
+enum class Arithmetic { Portable, Libm };
+
 struct SimulationSettings {
   Law law = Law::Blf;
   Integrator integrator = Integrator::Dopri5;
@@ -29,6 +38,7 @@ struct SimulationSettings {
   double atol = 1e-10;
   double step = 0.0;         // rk4 only: 0 means scenario.step
   long max_steps = 2000000;  // accepted steps before the run is stopped without a verdict
+  Arithmetic arithmetic = Arithmetic::Portable;
 };
 
 /// What the integration did, recorded with every replay so that it can be repeated.
@@ -43,6 +53,7 @@ struct IntegrationInfo {
   // (atol + rtol |y|, max norm): at most 1 for dopri5 by construction; for rk4 the step-doubling
   // estimate, above 1 only in a run that was refused.
   double max_error_estimate = 0.0;
+  Arithmetic arithmetic = Arithmetic::Portable;  // read as libm when a summary records none
 };
 
 /// The reference xd, xd', xd'' at every sample time of a scenario (its reference, step and
@@ -50,7 +61,8 @@ struct IntegrationInfo {
 /// Defined in src/loop/integrator.hpp.
 struct SampleReference;
 /// Null when the scenario has more than 200,000 samples (the table would pass 19 MB).
-std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario);
+std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario,
+                                                        Arithmetic arithmetic = Arithmetic::Portable);
 
 /// Everything the closed loop needs, resolved: gains and eps1, eps2 come from a certificate
 /// (solved values) or from the problem (fixed values and `gains`).
@@ -172,7 +184,7 @@ struct ReferenceSample {
   Eigen::Vector4d xd_dot = Eigen::Vector4d::Zero();
   Eigen::Vector4d xd_ddot = Eigen::Vector4d::Zero();
 };
-ReferenceSample reference_at(const Scenario& scenario, double t);
+ReferenceSample reference_at(const Scenario& scenario, double t, Arithmetic arithmetic = Arithmetic::Portable);
 
 /// The virtual control alpha(x1, xd, xd') of eq. (12) and its exact derivatives, as the
 /// controller uses them (hand-derived); exposed so tests can check them independently.

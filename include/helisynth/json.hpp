@@ -169,6 +169,14 @@ struct EnumNames<Integrator> {
 };
 
 template <>
+struct EnumNames<Arithmetic> {
+  static constexpr std::array<std::pair<Arithmetic, const char*>, 2> table{{
+      {Arithmetic::Portable, "portable"},
+      {Arithmetic::Libm, "libm"},
+  }};
+};
+
+template <>
 struct EnumNames<FailureKind> {
   static constexpr std::array<std::pair<FailureKind, const char*>, 7> table{{
       {FailureKind::Assumption, "assumption"},

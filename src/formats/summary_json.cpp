@@ -51,7 +51,8 @@ json to_json(const SimulationSummary& s) {
             {"step", in.step},
             {"steps", in.steps},
             {"rejected_steps", in.rejected_steps},
-            {"max_error_estimate", in.max_error_estimate}}},
+            {"max_error_estimate", in.max_error_estimate},
+            {"arithmetic", in.arithmetic}}},
           {"failure", failure}};
   // Written only off nominal, so that a nominal replay (a certificate's) reads as before.
   if (s.empirical) out["empirical"] = true;
@@ -92,6 +93,9 @@ SimulationSummary summary_from_json(const json& j) {
   field(j, "/integration/steps", in.steps, true);
   field(j, "/integration/rejected_steps", in.rejected_steps, true);
   field(j, "/integration/max_error_estimate", in.max_error_estimate, true);
+  // Absent in replays written before the setting existed: they used the C library's functions.
+  in.arithmetic = Arithmetic::Libm;
+  field(j, "/integration/arithmetic", in.arithmetic);
   const auto failure = j.find("failure");
   if (failure != j.end() && !failure->is_null()) {
     Failure f;

@@ -141,8 +141,8 @@ VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law l
   return vc;
 }
 
-ClosedLoop::ClosedLoop(const ClosedLoopSpec& spec, Law law)
-    : spec_(spec), plant_(simulated_plant(spec)), law_(law) {
+ClosedLoop::ClosedLoop(const ClosedLoopSpec& spec, Law law, Arithmetic arithmetic)
+    : spec_(spec), plant_(simulated_plant(spec)), law_(law), arithmetic_(arithmetic) {
   kb2sq_ = spec.controller.kb2.cwiseAbs2();
 }
 
@@ -165,7 +165,7 @@ void ClosedLoop::eval(const ReferenceSample& ref, const LoopState& s, Eval& ev, 
     ev.ref.xd_dot(i) = ref.xd_dot(i);
     ev.ref.xd_ddot(i) = ref.xd_ddot(i);
   }
-  const Trig tr(x1[1], x1[2]);
+  const Trig tr(x1[1], x1[2], arithmetic_);
   HandControl hc;
   alpha(x1, ref, tr, hc);
 
@@ -241,7 +241,7 @@ LoopState ClosedLoop::initial_state() const {
     case ObserverInit::Alpha: {
       s.segment<4>(8) = x1;
       HandControl hc;
-      alpha(x1.data(), reference_at(sc, 0.0), Trig(x1), hc);
+      alpha(x1.data(), reference_at(sc, 0.0, arithmetic_), Trig(x1, arithmetic_), hc);
       s.segment<4>(12) = Eigen::Map<const Vec4>(hc.alpha);
       break;
     }
@@ -259,7 +259,7 @@ VirtualControl virtual_control(const ClosedLoopSpec& spec, Law law, const Eigen:
                                const ReferenceSample& ref) {
   loop::HandControl hc;
   loop::virtual_control_hand(spec.controller.kb1, spec.controller.k1, spec.eps1, law, x1.data(),
-                             ref, loop::Trig(x1), hc);
+                             ref, loop::Trig(x1, Arithmetic::Portable), hc);
   return hc.virtual_control();
 }
 

@@ -32,17 +32,18 @@ VirtualControl virtual_control_ad(const Vec4& kb1, double k1, double eps1, Law l
                                   const Vec4& x1, const ReferenceSample& ref);
 
 /// One channel of reference_at: xd_i, xd_i', xd_i'' at time t into entry i of `r`.
-void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r);
+void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r, Arithmetic arithmetic);
 
 /// reference_at(scenario, t), with the channels of frequency 0 evaluated once: their argument
 /// 0 t + phase is the same double for every t >= 0, so their values are those at t = 0 bit for bit.
 class Reference {
  public:
-  explicit Reference(const Scenario& scenario);
+  Reference(const Scenario& scenario, Arithmetic arithmetic);
   void at(double t, ReferenceSample& r) const;
 
  private:
   const Scenario& scenario_;
+  Arithmetic arithmetic_;
   ReferenceSample constant_;
   bool varies_[4];
 };
@@ -63,11 +64,11 @@ struct Eval {
 /// only; the plant part of s (x2) is read solely to integrate the plant.
 class ClosedLoop {
  public:
-  ClosedLoop(const ClosedLoopSpec& spec, Law law);
+  ClosedLoop(const ClosedLoopSpec& spec, Law law, Arithmetic arithmetic = Arithmetic::Portable);
 
   void alpha(const double* x1, const ReferenceSample& ref, const Trig& tr, HandControl& out) const;
   void eval(double t, const LoopState& s, Eval& ev) const {
-    eval(reference_at(spec_.scenario, t), s, ev);
+    eval(reference_at(spec_.scenario, t, arithmetic_), s, ev);
   }
   /// Without `derivative` ev.dsdt is left as it was: a check or a sample needs the controller's
   /// output, not the ODE's right-hand side.
@@ -77,12 +78,14 @@ class ClosedLoop {
   LoopState initial_state() const;
 
   Law law() const { return law_; }
+  Arithmetic arithmetic() const { return arithmetic_; }
   const ClosedLoopSpec& spec() const { return spec_; }
 
  private:
   const ClosedLoopSpec& spec_;
   const Airframe& plant_;  // simulated_plant(spec_)
   Law law_;
+  Arithmetic arithmetic_;
   Vec4 kb2sq_;
 };
 

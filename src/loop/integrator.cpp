@@ -15,6 +15,7 @@
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "formats/format.hpp"
+#include "loop/portable_math.hpp"
 
 namespace helisynth::loop {
 namespace {
@@ -67,6 +68,40 @@ class RecordingErrorChecker {
   ErrorRecord* record_;
 };
 
+// Odeint's default_step_adjuster (Boost 1.74) with its two pow calls, err^(-1/(order - 1)) and
+// err^(-1/order), taken in the replay's arithmetic: inverse_root (loop/portable_math.hpp) or
+// std::pow as Odeint calls it. No largest step (Odeint's max_dt = 0).
+class StepAdjuster {
+ public:
+  using time_type = double;
+  using value_type = double;
+
+  explicit StepAdjuster(Arithmetic arithmetic = Arithmetic::Portable) : portable_(arithmetic == Arithmetic::Portable) {}
+
+  double decrease_step(double dt, double error, int error_order) const {
+    return dt * std::max(0.9 * root(error, error_order - 1), 0.2);
+  }
+  double increase_step(double dt, double error, int stepper_order) const {
+    if (error < 0.5) {
+      // 5^-order: Odeint's pow(5, -order), correctly rounded either way.
+      double five_power = 1.0;
+      for (int i = 0; i < stepper_order; ++i) five_power *= 5.0;
+      error = std::max(portable_ ? 1.0 / five_power : std::pow(5.0, -static_cast<double>(stepper_order)), error);
+      dt *= 0.9 * root(error, stepper_order);
+    }
+    return dt;
+  }
+  bool check_step_size_limit(double) const { return true; }
+  double get_max_dt() const { return 0.0; }
+
+ private:
+  // error^(-1/k)
+  double root(double error, int k) const {
+    return portable_ ? inverse_root(error, k) : std::pow(error, -1.0 / k);
+  }
+  bool portable_;
+};
+
 // The system as Odeint sees it. It keeps two evaluations: the last one Odeint asked for (at
 // the end of an accepted dopri5 step that is the FSAL stage, evaluated at exactly the point the
 // step-end check needs) and the last one the checks asked for (samples, bisection), so that
@@ -74,7 +109,7 @@ class RecordingErrorChecker {
 // for the last time asked: dopri5's last two stages share their time.
 class System {
  public:
-  explicit System(const ClosedLoop& loop) : loop_(loop), reference_(loop.spec().scenario) {}
+  explicit System(const ClosedLoop& loop) : loop_(loop), reference_(loop.spec().scenario, loop.arithmetic()) {}
   void operator()(const LoopState& s, LoopState& dsdt, double t) {
     evaluate(t, s, stage_, true);
     dsdt = stage_.ev.dsdt;
@@ -144,9 +179,9 @@ class SampleGrid {
 };
 
 // The table of `spec.sample_reference` when it was made for this scenario.
-const SampleReference* usable_table(const ClosedLoopSpec& spec) {
-  const SampleReference* table = spec.sample_reference.get();
-  return table && table->matches(spec.scenario) ? table : nullptr;
+const SampleReference* usable_table(const ClosedLoop& loop) {
+  const SampleReference* table = loop.spec().sample_reference.get();
+  return table && table->matches(loop.spec().scenario) && table->arithmetic == loop.arithmetic() ? table : nullptr;
 }
 
 // Tells `system` the reference at sample time ts when the table has it: ts is the grid's
@@ -186,6 +221,7 @@ void record_settings(const SimulationSettings& settings, double step, Simulation
   summary.integration.rtol = settings.rtol;
   summary.integration.atol = settings.atol;
   summary.integration.step = step;
+  summary.integration.arithmetic = settings.arithmetic;
 }
 
 }  // namespace
@@ -194,7 +230,7 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
                 SimulationSummary& summary, const SampleSink& on_sample) {
   using Stepper = odeint::runge_kutta_dopri5<LoopState, double, LoopState, double,
                                              odeint::vector_space_algebra>;
-  using Controlled = odeint::controlled_runge_kutta<Stepper, RecordingErrorChecker>;
+  using Controlled = odeint::controlled_runge_kutta<Stepper, RecordingErrorChecker, StepAdjuster>;
   using Dense = odeint::dense_output_runge_kutta<Controlled>;
 
   record_settings(settings, 0.0, summary);
@@ -204,7 +240,7 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
   ErrorRecord errors;
   const LoopState s0 = loop.initial_state();
   SampleGrid grid(sc.step, t_end);
-  const SampleReference* table = usable_table(loop.spec());
+  const SampleReference* table = usable_table(loop);
   know_sample_reference(system, table, grid, 0.0);
   const Eval& ev0 = system.at(0.0, s0);
   const bool ok0 = monitor.check(0.0, s0, ev0, true);
@@ -217,7 +253,7 @@ void run_dopri5(const ClosedLoop& loop, const SimulationSettings& settings, Moni
 // fills them; GCC sees the copy of uninitialised (and never read) storage.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-  Dense dense(Controlled(RecordingErrorChecker(settings.rtol, settings.atol, &errors)));
+  Dense dense(Controlled(RecordingErrorChecker(settings.rtol, settings.atol, &errors), StepAdjuster(settings.arithmetic)));
 #pragma GCC diagnostic pop
   // First trial step (Hairer, Norsett & Wanner I.II.4 in its simplest form): the controller
   // corrects it within a few rejections.
@@ -361,7 +397,7 @@ bool SampleReference::matches(const Scenario& scenario) const {
   return same(step, scenario.step) && same(horizon, scenario.horizon);
 }
 
-std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario) {
+std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario, Arithmetic arithmetic) {
   constexpr double kMaxSamples = 200000;
   if (!(scenario.step > 0.0 && scenario.horizon >= 0.0 && scenario.horizon / scenario.step < kMaxSamples)) {
     return nullptr;
@@ -370,7 +406,8 @@ std::shared_ptr<const SampleReference> sample_reference(const Scenario& scenario
   table->reference = scenario.reference;
   table->step = scenario.step;
   table->horizon = scenario.horizon;
-  const loop::Reference reference(scenario);
+  table->arithmetic = arithmetic;
+  const loop::Reference reference(scenario, arithmetic);
   for (loop::SampleGrid grid(scenario.step, scenario.horizon); !grid.done(); grid.advance()) {
     reference.at(grid.next(), table->at.emplace_back());
   }

@@ -19,6 +19,7 @@ namespace helisynth {
 struct SampleReference {
   std::array<ReferenceChannel, 4> reference;
   double step = 0.0, horizon = 0.0;
+  Arithmetic arithmetic = Arithmetic::Portable;  // a replay in another arithmetic ignores the table
   std::vector<ReferenceSample> at;  // at sample k, k = 0, 1, ... (the last at the horizon)
   /// Made for this scenario: the same reference, step and horizon, compared exactly.
   bool matches(const Scenario& scenario) const;

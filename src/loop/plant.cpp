@@ -35,7 +35,7 @@ Eigen::Matrix<double, 8, 1> plant_rhs(const Airframe& airframe,
                                       const Eigen::Matrix<double, 8, 1>& x, double Tm,
                                       const Eigen::Vector3d& tau) {
   Eigen::Matrix<double, 8, 1> dx;
-  loop::plant_rhs(airframe, x.data(), loop::Trig(x(1), x(2)), Tm, tau.data(), Disturbance{},
+  loop::plant_rhs(airframe, x.data(), loop::Trig(x(1), x(2), Arithmetic::Portable), Tm, tau.data(), Disturbance{},
                   dx.data());
   return dx;
 }

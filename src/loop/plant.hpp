@@ -5,7 +5,9 @@
 
 #include <Eigen/Dense>
 
+#include "helisynth/closed_loop.hpp"
 #include "helisynth/problem.hpp"
+#include "loop/portable_math.hpp"
 
 namespace helisynth::loop {
 
@@ -40,16 +42,30 @@ Eigen::Matrix<T, 4, 4> f1_inverse_of(const T& sphi, const T& cphi, const T& sthe
 
 /// Sines and cosines of phi, theta and the entries of H(Omega) in f1(x1) = blockdiag(1, H):
 /// computed once per evaluation and shared by the controller, the observer and the plant (all
-/// see the same measured angles, y = x1). H = [1 h12 h13; 0 cphi -sphi; 0 h32 h33].
+/// see the same measured angles, y = x1), in the replay's arithmetic (loop/portable_math.hpp).
+/// H = [1 h12 h13; 0 cphi -sphi; 0 h32 h33].
 struct Trig {
   double sphi, cphi, stheta, ctheta;
   double ttheta, sec;         // stheta / ctheta, 1 / ctheta
   double h12, h13, h32, h33;  // sphi ttheta, cphi ttheta, sphi / ctheta, cphi / ctheta
-  Trig(double phi, double theta)
-      : sphi(std::sin(phi)), cphi(std::cos(phi)), stheta(std::sin(theta)), ctheta(std::cos(theta)),
-        ttheta(stheta / ctheta), sec(1.0 / ctheta), h12(sphi * ttheta), h13(cphi * ttheta),
-        h32(sphi / ctheta), h33(cphi / ctheta) {}
-  explicit Trig(const Vec4& x1) : Trig(x1(1), x1(2)) {}
+  Trig(double phi, double theta, Arithmetic arithmetic) {
+    if (arithmetic == Arithmetic::Portable) {
+      sin_cos(phi, sphi, cphi);
+      sin_cos(theta, stheta, ctheta);
+    } else {
+      sphi = std::sin(phi);
+      cphi = std::cos(phi);
+      stheta = std::sin(theta);
+      ctheta = std::cos(theta);
+    }
+    ttheta = stheta / ctheta;
+    sec = 1.0 / ctheta;
+    h12 = sphi * ttheta;
+    h13 = cphi * ttheta;
+    h32 = sphi / ctheta;
+    h33 = cphi / ctheta;
+  }
+  Trig(const Vec4& x1, Arithmetic arithmetic) : Trig(x1(1), x1(2), arithmetic) {}
   /// f1(x1) as a matrix (the same entries as f1_of).
   Mat4 F() const { return f1_of(sphi, cphi, stheta, ctheta); }
 };

@@ -57,30 +57,39 @@ const char* to_string(Integrator integrator) { return enum_name(integrator); }
 
 namespace loop {
 
-void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r) {
+void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r, Arithmetic arithmetic) {
   const double arg = c.frequency * t + c.phase;
-  const double s = std::sin(arg), co = std::cos(arg);
+  double s, co;
+  if (arithmetic == Arithmetic::Portable) {
+    sin_cos(arg, s, co);
+  } else {
+    s = std::sin(arg);
+    co = std::cos(arg);
+  }
   r.xd(i) = c.offset + c.amplitude * s;
   r.xd_dot(i) = c.amplitude * c.frequency * co;
   r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
 }
 
-Reference::Reference(const Scenario& scenario) : scenario_(scenario), constant_(reference_at(scenario, 0.0)) {
+Reference::Reference(const Scenario& scenario, Arithmetic arithmetic)
+    : scenario_(scenario), arithmetic_(arithmetic), constant_(reference_at(scenario, 0.0, arithmetic)) {
   for (std::size_t i = 0; i < 4; ++i) varies_[i] = scenario.reference[i].frequency != 0.0;
 }
 
 void Reference::at(double t, ReferenceSample& r) const {
   r = constant_;
   for (int i = 0; i < 4; ++i) {
-    if (varies_[i]) reference_channel(scenario_.reference[static_cast<std::size_t>(i)], t, i, r);
+    if (varies_[i]) reference_channel(scenario_.reference[static_cast<std::size_t>(i)], t, i, r, arithmetic_);
   }
 }
 
 }  // namespace loop
 
-ReferenceSample reference_at(const Scenario& scenario, double t) {
+ReferenceSample reference_at(const Scenario& scenario, double t, Arithmetic arithmetic) {
   ReferenceSample r;
-  for (int i = 0; i < 4; ++i) loop::reference_channel(scenario.reference[static_cast<std::size_t>(i)], t, i, r);
+  for (int i = 0; i < 4; ++i) {
+    loop::reference_channel(scenario.reference[static_cast<std::size_t>(i)], t, i, r, arithmetic);
+  }
   return r;
 }
 
@@ -182,7 +191,7 @@ SimulationSummary simulate(const ClosedLoopSpec& spec, const SimulationSettings&
   SimulationSummary summary;
   summary.empirical = off_nominal(spec);
   if (spec.limits) summary.max_actuator_ratio = ActuatorRatio{};
-  const loop::ClosedLoop cl(spec, settings.law);
+  const loop::ClosedLoop cl(spec, settings.law, settings.arithmetic);
   loop::Monitor monitor(cl, summary);
   loop::SampleSink sink;
   if (on_sample) {

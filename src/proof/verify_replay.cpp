@@ -87,6 +87,7 @@ std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std
   set.rtol = in.rtol;
   set.atol = in.atol;
   set.step = in.step;
+  set.arithmetic = in.arithmetic;
   if (!(set.rtol > 0 && set.rtol <= kLoosestReplayRtol && set.atol > 0 &&
         set.atol <= kLoosestReplayAtol && std::isfinite(set.step) && set.step >= 0)) {
     why = "recorded integration settings (rtol " + detail::sci3(set.rtol) + ", atol " + detail::sci3(set.atol) +
@@ -113,9 +114,15 @@ std::string domain_text(const LmiParams& params, const SimulationSummary& s) {
 
 // The replay summary in the certificate's format version: version 1 has no max_attitude_ratio
 // (it had no attitude box, so the field is null in the replay); certificates written before
-// actuator limits have no max_actuator_ratio (null without airframe.limits).
+// actuator limits have no max_actuator_ratio (null without airframe.limits); certificates written
+// before integration.arithmetic were replayed, and are replayed again, with libm's functions.
 json replayed_as_recorded(const Certificate& cert, const json& recorded, const SimulationSummary& s) {
   json j = to_json(s);
+  const json* integration = recorded.is_object() && recorded.contains("integration") ? &recorded["integration"] : nullptr;
+  if (s.integration.arithmetic == Arithmetic::Libm && integration && integration->is_object() &&
+      !integration->contains("arithmetic")) {
+    j["integration"].erase("arithmetic");
+  }
   if (cert.format_version < 2 && j.at("max_attitude_ratio").is_null()) j.erase("max_attitude_ratio");
   if (recorded.is_object() && !recorded.contains("max_actuator_ratio") && j.at("max_actuator_ratio").is_null()) {
     j.erase("max_actuator_ratio");
@@ -181,12 +188,21 @@ void check_replay(const Certificate& cert, const json& recorded_json, const Prob
                           : replay_difference(recorded_json, replayed_as_recorded(cert, recorded_json, s), "/replay");
   if (!why.empty()) bad += (bad.empty() ? "" : "; ") + why;
   const std::string empirical = s.empirical ? std::string(empirical_note()) + "; " : "";
+  // A replay in libm's arithmetic repeats the synthesising machine's last bits only where the
+  // C library chose the same variant of sin, cos and pow: say so, since a rejection can come
+  // from that alone (re-synthesise to record the portable arithmetic).
+  const std::string libm_note =
+      s.integration.arithmetic == Arithmetic::Libm
+          ? "; replayed with the C library's sin, cos and pow, as this certificate's replay was (it records no "
+            "integration.arithmetic): fields compared to 1e-9 can differ where the processor's libm variant differs "
+            "from the synthesising machine's; synth now records the portable arithmetic"
+          : "";
   out.add("replay", bad.empty(),
           empirical +
               (bad.empty() ? std::string("every constraint held, every recorded field agrees with "
                                          "the replay; ")
                            : bad + "; ") +
-              ratios);
+              ratios + libm_note);
 }
 
 }  // namespace helisynth::verify_detail

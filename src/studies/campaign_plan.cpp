@@ -108,7 +108,7 @@ CampaignPlan::CampaignPlan(CampaignSource source, std::vector<Uncertain> uncerta
   // reference, step and horizon the draws leave as they are (the others compute their own).
   try {
     const Problem nominal = problem_from_json(source_.problem);
-    if (nominal.scenario) sample_reference_ = sample_reference(*nominal.scenario);
+    if (nominal.scenario) sample_reference_ = sample_reference(*nominal.scenario, source_.settings.arithmetic);
   } catch (const InputError&) {
     // Each sample reports what is wrong with its problem in its record.
   }
@@ -170,8 +170,11 @@ json CampaignPlan::header() const {
                     {"lo", element_json(r.lo, r.array)}, {"hi", element_json(r.hi, r.array)}});
   }
   const SimulationSettings& s = source_.settings;
-  const json integration = {{"integrator", s.integrator}, {"rtol", s.rtol}, {"atol", s.atol}, {"step", s.step},
-                            {"max_steps", s.max_steps}};
+  json integration = {{"integrator", s.integrator}, {"rtol", s.rtol}, {"atol", s.atol}, {"step", s.step},
+                      {"max_steps", s.max_steps}};
+  // Campaigns in libm's arithmetic (of a certificate that records none) have the header, and so
+  // the digest, that they had before the setting existed.
+  if (s.arithmetic != Arithmetic::Libm) integration["arithmetic"] = s.arithmetic;
   const json probability = options_.probability ? json(*options_.probability) : json(nullptr);
   // Everything that changes a record goes into the digest: the nominal problem, the gains and
   // eps1, eps2, the keys and ranges, the seed, the sample count and the integration.

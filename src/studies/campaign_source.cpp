@@ -41,6 +41,7 @@ CampaignSource from_certificate(const json& j, const std::string& file) {
     s.settings.rtol = in.rtol;
     s.settings.atol = in.atol;
     s.settings.step = in.step;
+    s.settings.arithmetic = in.arithmetic;
   }
   return s;
 }

@@ -127,7 +127,14 @@ Verdict verify_campaign(const std::string& source, const std::string& campaign, 
   while (in.next(line)) {
     if (!line.empty()) records.push_back(parse_json_line(line, in));
   }
-  const CampaignPlan plan(load_campaign_source(source, o.limits), uncertain_from_header(header), options_from_header(header, h));
+  CampaignSource src = load_campaign_source(source, o.limits);
+  // A header without integration.arithmetic was written before the setting existed, in libm's
+  // arithmetic: re-derived in it (the header comparison below still checks every other field).
+  const json* integration = header.contains("integration") ? &header["integration"] : nullptr;
+  if (integration && integration->is_object() && !integration->contains("arithmetic")) {
+    src.settings.arithmetic = Arithmetic::Libm;
+  }
+  const CampaignPlan plan(std::move(src), uncertain_from_header(header), options_from_header(header, h));
   Verdict v;
   v.status = "campaign of " + std::to_string(h.points) + " samples";
   const std::string header_diff = first_difference(header, plan.header());
