@@ -76,6 +76,11 @@ foreach(layer formats solver solver/${HELISYNTH_NEWTON_ENGINE} proof loop studie
   list(APPEND HELISYNTH_CORE_SOURCES ${layer_sources})
 endforeach()
 add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
+# No FMA contraction anywhere in the core: a replay's portable arithmetic (src/loop/portable_math.hpp)
+# and a campaign's draws are defined as separately rounded IEEE operations. x86-64's baseline has no
+# FMA, so this changes no instruction there; it keeps a build with -march=native or -mfma giving
+# the same bits.
+target_compile_options(helisynth_core PRIVATE -ffp-contract=off)
 # MODEL.md section 8: a campaign's draws lo + (hi - lo) * U are separately rounded operations.
 set_source_files_properties(${PROJECT_SOURCE_DIR}/src/studies/campaign_draws.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # The replay's hot path is written in plain doubles so that no load straddles two stores

@@ -3,8 +3,10 @@
 // is about 2^-11 of a double's ulp), inverse_root against powl.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +16,7 @@ namespace {
 
 using helisynth::loop::inverse_root;
 using helisynth::loop::sin_cos;
+using helisynth::loop::sin_cos2;
 
 // |computed - reference| in units of the double ulp at the reference.
 double ulp_error(double computed, long double reference) {
@@ -97,6 +100,43 @@ TEST(SinCos, BeyondTheReductionItIsStdSinCos) {
     sin_cos(x, s, c);
     EXPECT_EQ(s, std::sin(x)) << x;
     EXPECT_EQ(c, std::cos(x)) << x;
+  }
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// sin_cos2's lanes are sin_cos, bit for bit (memcmp: the signs of zeros too), on random pairs
+// from every range, on the special values of either lane, and around the quadrant boundaries
+// and the fallback thresholds.
+TEST(SinCos2, EachLaneIsSinCosBitForBit) {
+  std::mt19937_64 gen(11);
+  std::vector<double> xs;
+  for (const double r : {1e-300, 1e-8, 0.5, 0.785398163397448, 0.7853981633974484, 2.0, 10.0, 1e4, 1.6e6, 1.7e6}) {
+    std::uniform_real_distribution<double> draw(-r, r);
+    for (int i = 0; i < 40000; ++i) xs.push_back(draw(gen));
+    xs.push_back(r);
+    xs.push_back(-r);
+    xs.push_back(std::nextafter(r, 0.0));
+  }
+  const long double half_pi = 1.57079632679489661923132169163975144L;
+  for (int k = -9; k <= 9; ++k) {
+    for (const double d : {-1.0000001e-3, -0.99999e-3, 0.0, 0.99999e-3, 1.0000001e-3, 0.785398, -0.785398}) {
+      xs.push_back(static_cast<double>(k * half_pi) + d);
+    }
+  }
+  for (const double v : {0.0, -0.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::denorm_min(), 1e300}) {
+    xs.push_back(v);
+  }
+  std::uniform_int_distribution<std::size_t> pick(0, xs.size() - 1);
+  for (std::size_t i = 0; i < xs.size() + 200000; ++i) {
+    const double a = i < xs.size() ? xs[i] : xs[pick(gen)], b = xs[pick(gen)];
+    double s[2], c[2], sa, ca, sb, cb;
+    sin_cos2(a, b, s, c);
+    sin_cos(a, sa, ca);
+    sin_cos(b, sb, cb);
+    ASSERT_TRUE(same_bits(s[0], sa) && same_bits(c[0], ca)) << "x0 = " << a << " (x1 = " << b << ")";
+    ASSERT_TRUE(same_bits(s[1], sb) && same_bits(c[1], cb)) << "x1 = " << b << " (x0 = " << a << ")";
   }
 }
 

@@ -188,6 +188,32 @@ TEST(SampleReference, ATableMadeForAnotherScenarioIsIgnored) {
   EXPECT_EQ(summary_text(helisynth::simulate(spec, {})), own);
 }
 
+// A table made in libm's arithmetic is not read by a portable replay, nor the other way round;
+// a table of the replay's own arithmetic is (the sample's reference is that arithmetic's).
+TEST(SampleReference, ATableOfTheOtherArithmeticIsIgnored) {
+  helisynth::ClosedLoopSpec spec = paper_spec();
+  using helisynth::Arithmetic;
+  helisynth::SimulationSettings libm;
+  libm.arithmetic = Arithmetic::Libm;
+  const std::string portable_own = summary_text(helisynth::simulate(spec, {}));
+  const std::string libm_own = summary_text(helisynth::simulate(spec, libm));
+  auto edited = std::make_shared<helisynth::SampleReference>(*helisynth::sample_reference(spec.scenario, Arithmetic::Libm));
+  EXPECT_EQ(edited->arithmetic, Arithmetic::Libm);
+  edited->at[500].xd(1) += 0.01;
+  spec.sample_reference = edited;
+  EXPECT_EQ(summary_text(helisynth::simulate(spec, {})), portable_own);  // ignored
+  std::vector<helisynth::Sample> samples;
+  helisynth::simulate(spec, libm, [&samples](const helisynth::Sample& s) { samples.push_back(s); });
+  ASSERT_GT(samples.size(), 500u);
+  EXPECT_EQ(samples[500].xd(1), helisynth::reference_at(spec.scenario, 0.5, Arithmetic::Libm).xd(1) + 0.01);  // read
+  spec.sample_reference = helisynth::sample_reference(spec.scenario, Arithmetic::Portable);
+  EXPECT_EQ(summary_text(helisynth::simulate(spec, libm)), libm_own);  // the portable table, ignored
+  // The libm replay is the C library's: its reference at t is std::sin's, bit for bit.
+  const helisynth::ReferenceChannel& c = spec.scenario.reference[1];
+  const double arg = c.frequency * 0.5 + c.phase;
+  EXPECT_EQ(helisynth::reference_at(spec.scenario, 0.5, Arithmetic::Libm).xd(1), c.offset + c.amplitude * std::sin(arg));
+}
+
 TEST(SampleReference, NoTableBeyond200000Samples) {
   helisynth::Scenario sc = paper_spec().scenario;
   sc.horizon = 1000.0;  // 1e6 samples at 1 ms

@@ -45,7 +45,8 @@ class Reference {
   const Scenario& scenario_;
   Arithmetic arithmetic_;
   ReferenceSample constant_;
-  bool varies_[4];
+  int varying_[4] = {0, 0, 0, 0};  // the channels of non-zero frequency, in order
+  int varying_count_ = 0;
 };
 
 /// One evaluation of the closed loop at (t, s): what the controller computes and the time

@@ -50,8 +50,12 @@ struct Trig {
   double h12, h13, h32, h33;  // sphi ttheta, cphi ttheta, sphi / ctheta, cphi / ctheta
   Trig(double phi, double theta, Arithmetic arithmetic) {
     if (arithmetic == Arithmetic::Portable) {
-      sin_cos(phi, sphi, cphi);
-      sin_cos(theta, stheta, ctheta);
+      double s[2], c[2];
+      sin_cos2(phi, theta, s, c);
+      sphi = s[0];
+      stheta = s[1];
+      cphi = c[0];
+      ctheta = c[1];
     } else {
       sphi = std::sin(phi);
       cphi = std::cos(phi);

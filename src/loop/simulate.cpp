@@ -57,6 +57,17 @@ const char* to_string(Integrator integrator) { return enum_name(integrator); }
 
 namespace loop {
 
+namespace {
+
+// Entry i of r from the sine and cosine of channel c's argument.
+void fill_channel(const ReferenceChannel& c, int i, double s, double co, ReferenceSample& r) {
+  r.xd(i) = c.offset + c.amplitude * s;
+  r.xd_dot(i) = c.amplitude * c.frequency * co;
+  r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
+}
+
+}  // namespace
+
 void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r, Arithmetic arithmetic) {
   const double arg = c.frequency * t + c.phase;
   double s, co;
@@ -66,20 +77,33 @@ void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSamp
     s = std::sin(arg);
     co = std::cos(arg);
   }
-  r.xd(i) = c.offset + c.amplitude * s;
-  r.xd_dot(i) = c.amplitude * c.frequency * co;
-  r.xd_ddot(i) = -c.amplitude * c.frequency * c.frequency * s;
+  fill_channel(c, i, s, co, r);
 }
 
 Reference::Reference(const Scenario& scenario, Arithmetic arithmetic)
     : scenario_(scenario), arithmetic_(arithmetic), constant_(reference_at(scenario, 0.0, arithmetic)) {
-  for (std::size_t i = 0; i < 4; ++i) varies_[i] = scenario.reference[i].frequency != 0.0;
+  for (int i = 0; i < 4; ++i) {
+    if (scenario.reference[static_cast<std::size_t>(i)].frequency != 0.0) varying_[varying_count_++] = i;
+  }
 }
 
+// The portable arithmetic takes the varying channels' sines two at a time (sin_cos2 gives
+// sin_cos's bits, so the values are reference_at's).
 void Reference::at(double t, ReferenceSample& r) const {
   r = constant_;
-  for (int i = 0; i < 4; ++i) {
-    if (varies_[i]) reference_channel(scenario_.reference[static_cast<std::size_t>(i)], t, i, r, arithmetic_);
+  int k = 0;
+  if (arithmetic_ == Arithmetic::Portable) {
+    for (; k + 1 < varying_count_; k += 2) {
+      const ReferenceChannel& a = scenario_.reference[static_cast<std::size_t>(varying_[k])];
+      const ReferenceChannel& b = scenario_.reference[static_cast<std::size_t>(varying_[k + 1])];
+      double s[2], co[2];
+      sin_cos2(a.frequency * t + a.phase, b.frequency * t + b.phase, s, co);
+      fill_channel(a, varying_[k], s[0], co[0], r);
+      fill_channel(b, varying_[k + 1], s[1], co[1], r);
+    }
+  }
+  for (; k < varying_count_; ++k) {
+    reference_channel(scenario_.reference[static_cast<std::size_t>(varying_[k])], t, varying_[k], r, arithmetic_);
   }
 }
 

@@ -114,6 +114,10 @@ json replayable_problem(const CampaignPlan& plan, const std::vector<json>& value
             " --atol " + detail::format_number("%.17g", set.atol) +
             (set.step > 0 ? " --step " + detail::format_number("%.17g", set.step) : std::string());
   }
+  if (set.arithmetic == Arithmetic::Libm) {
+    note += " (the campaign replayed in libm's arithmetic, as its certificate records no integration.arithmetic; "
+            "simulate uses the portable one, so the last digits of its ratios can differ)";
+  }
   doc["description"] = note;
   return doc;
 }
