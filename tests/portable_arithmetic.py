@@ -13,7 +13,9 @@ FMA). Then, with the portable arithmetic (src/loop/portable_math.hpp):
   - a campaign's records are the same bytes, and `verify --campaign` accepts it under the other;
 and the certificates and campaigns written before integration.arithmetic existed
 (tests/data/legacy/, made by helisynth c3363a6 on a processor with FMA) are replayed in libm's
-arithmetic: VALID under the default variant, with the verifier saying so.
+arithmetic: VALID under the default variant, with the verifier saying so; and one of them,
+default.cert.json, REJECTED under the plain variant: the dependence on the processor that the
+portable arithmetic removes, reproduced.
 """
 import ctypes
 import hashlib
@@ -127,6 +129,16 @@ def main():
     r = run([helisynth, "verify", cert, "--campaign", os.path.join(LEGACY, "near-hover.campaign.jsonl")], DEFAULT)
     check(r.returncode == 0, "the legacy campaign (header without integration.arithmetic) verifies (exit %d)%s"
           % (r.returncode, "" if r.returncode == 0 else ": " + r.stdout[-400:]))
+    # What the portable arithmetic fixes, shown on a legacy certificate of problems/default.json:
+    # VALID under the variant it was made with, REJECTED under the other (dopri5's largest error
+    # estimate moves by 4e-6 relative, beyond the verifier's 1e-9).
+    cert = os.path.join(LEGACY, "default.cert.json")
+    r = run([helisynth, "verify", cert], DEFAULT)
+    check(r.returncode == 0, "the legacy default.cert.json is VALID under the variant it was made with (exit %d)" % r.returncode)
+    r = run([helisynth, "verify", cert], PLAIN)
+    check(r.returncode == 1 and "max_error_estimate" in r.stdout,
+          "and REJECTED under the plain variant, on max_error_estimate (exit %d): the dependence on the processor "
+          "that the portable arithmetic removes" % r.returncode)
     print("%d check(s) failed" % len(failures) if failures else "all checks passed")
     return 1 if failures else 0
 

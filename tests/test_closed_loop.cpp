@@ -676,8 +676,14 @@ TEST(Summary, JsonHasExactlyTheDocumentedKeys) {
   std::set<std::string> integration;
   for (auto it = j["integration"].begin(); it != j["integration"].end(); ++it) integration.insert(it.key());
   EXPECT_EQ(integration, (std::set<std::string>{"method", "rtol", "atol", "step", "steps",
-                                                "rejected_steps", "max_error_estimate"}));
+                                                "rejected_steps", "max_error_estimate", "arithmetic"}));
   EXPECT_EQ(j["integration"]["method"], "dopri5");
+  EXPECT_EQ(j["integration"]["arithmetic"], "portable");
+  // Read back; a summary that records no arithmetic was made with libm's functions.
+  EXPECT_EQ(summary_from_json(j).integration.arithmetic, Arithmetic::Portable);
+  nlohmann::json legacy = j;
+  legacy["integration"].erase("arithmetic");
+  EXPECT_EQ(summary_from_json(legacy).integration.arithmetic, Arithmetic::Libm);
   EXPECT_EQ(j["failure"]["kind"], "assumption");
   EXPECT_EQ(j["max_e1_ratio"].size(), 4u);
   EXPECT_EQ(j["failure"]["channel"], "h");
