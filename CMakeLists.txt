@@ -103,24 +103,12 @@ add_library(helisynth_cli OBJECT ${HELISYNTH_CLI_SOURCES})
 target_link_libraries(helisynth_cli PUBLIC helisynth::core CLI11::CLI11 Threads::Threads)
 target_include_directories(helisynth_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 helisynth_warnings(helisynth_cli)
-# A unity build of the command line (issue 18 item 3): every src/cli file includes CLI11 (header
-# only, its App/Option/Formatter functions inline), nlohmann-json and Eigen, and GCC generated
-# those inline functions again in each of the 14 TUs (10-14 s of CPU each: code generation, so a
-# precompiled header did not help, cmake/pch.cmake). Two batches (one per core of a 2-core
-# machine) generate them twice: 144 s of CPU for the 14 TUs, 43 s for the 2 batches (same
-# machine, same load; docs/PERFORMANCE.md, "The build"). No behaviour change: the files share no
-# names in their anonymous namespaces (the build would fail if they did).
-option(HELISYNTH_UNITY_CLI "Compile src/cli/*.cpp as a unity build (2 batches)" ON)
-if(HELISYNTH_UNITY_CLI)
-  list(LENGTH HELISYNTH_CLI_SOURCES cli_count)
-  math(EXPR cli_batch "(${cli_count} + 1) / 2")
-  set_target_properties(helisynth_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${cli_batch})
-endif()
 add_executable(helisynth $<TARGET_OBJECTS:helisynth_cli>)
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
 
 include(${PROJECT_SOURCE_DIR}/cmake/static.cmake)
 include(${PROJECT_SOURCE_DIR}/cmake/pch.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/unity.cmake)
 
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)
