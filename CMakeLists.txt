@@ -61,6 +61,9 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/schemas/certificate.schema.json
           ${PROJECT_SOURCE_DIR}/cmake/embed_schemas.cmake
   COMMENT "Embedding JSON schemas")
+# A target of its own rather than a source of helisynth_core, so that the core has no generated
+# source and the command line's objects need not wait for the core's (OPTIMIZE_DEPENDENCIES below).
+add_custom_target(helisynth_schemas DEPENDS ${HELISYNTH_SCHEMA_HEADER})
 
 # The folders of src/ are the layers (docs/ARCHITECTURE.md): one glob per folder, and the
 # Newton engine under the barrier method is a folder of its own, chosen here (as SCS chooses
@@ -75,7 +78,8 @@ foreach(layer formats solver solver/${HELISYNTH_NEWTON_ENGINE} proof loop studie
   file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${layer}/*.cpp)
   list(APPEND HELISYNTH_CORE_SOURCES ${layer_sources})
 endforeach()
-add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
+add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES})
+add_dependencies(helisynth_core helisynth_schemas)
 # MODEL.md section 8: a campaign's draws lo + (hi - lo) * U are separately rounded operations.
 set_source_files_properties(${PROJECT_SOURCE_DIR}/src/studies/campaign_draws.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # The replay's hot path is written in plain doubles so that no load straddles two stores
@@ -103,6 +107,9 @@ add_library(helisynth_cli OBJECT ${HELISYNTH_CLI_SOURCES})
 target_link_libraries(helisynth_cli PUBLIC helisynth::core CLI11::CLI11 Threads::Threads)
 target_include_directories(helisynth_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 helisynth_warnings(helisynth_cli)
+# The objects of the command line need the core's headers, not its archive: they compile while
+# the core does (on 2 cores, the last core TUs and the command line's batches overlap).
+set_target_properties(helisynth_cli PROPERTIES OPTIMIZE_DEPENDENCIES ON)
 add_executable(helisynth $<TARGET_OBJECTS:helisynth_cli>)
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
 
