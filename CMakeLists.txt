@@ -61,6 +61,9 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/schemas/certificate.schema.json
           ${PROJECT_SOURCE_DIR}/cmake/embed_schemas.cmake
   COMMENT "Embedding JSON schemas")
+# A target of its own rather than a source of helisynth_core, so that the core has no generated
+# source and the command line's objects need not wait for the core's (OPTIMIZE_DEPENDENCIES below).
+add_custom_target(helisynth_schemas DEPENDS ${HELISYNTH_SCHEMA_HEADER})
 
 # The folders of src/ are the layers (docs/ARCHITECTURE.md): one glob per folder, and the
 # Newton engine under the barrier method is a folder of its own, chosen here (as SCS chooses
@@ -75,7 +78,8 @@ foreach(layer formats solver solver/${HELISYNTH_NEWTON_ENGINE} proof loop studie
   file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${layer}/*.cpp)
   list(APPEND HELISYNTH_CORE_SOURCES ${layer_sources})
 endforeach()
-add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES} ${HELISYNTH_SCHEMA_HEADER})
+add_library(helisynth_core STATIC ${HELISYNTH_CORE_SOURCES})
+add_dependencies(helisynth_core helisynth_schemas)
 # No FMA contraction anywhere in the core: a replay's portable arithmetic (src/loop/portable_math.hpp)
 # and a campaign's draws are defined as separately rounded IEEE operations. x86-64's baseline has no
 # FMA, so this changes no instruction there; it keeps a build with -march=native or -mfma giving
@@ -108,24 +112,15 @@ add_library(helisynth_cli OBJECT ${HELISYNTH_CLI_SOURCES})
 target_link_libraries(helisynth_cli PUBLIC helisynth::core CLI11::CLI11 Threads::Threads)
 target_include_directories(helisynth_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 helisynth_warnings(helisynth_cli)
-# A unity build of the command line (issue 18 item 3): every src/cli file includes CLI11 (header
-# only, its App/Option/Formatter functions inline), nlohmann-json and Eigen, and GCC generated
-# those inline functions again in each of the 14 TUs (10-14 s of CPU each: code generation, so a
-# precompiled header did not help, cmake/pch.cmake). Two batches (one per core of a 2-core
-# machine) generate them twice: 144 s of CPU for the 14 TUs, 43 s for the 2 batches (same
-# machine, same load; docs/PERFORMANCE.md, "The build"). No behaviour change: the files share no
-# names in their anonymous namespaces (the build would fail if they did).
-option(HELISYNTH_UNITY_CLI "Compile src/cli/*.cpp as a unity build (2 batches)" ON)
-if(HELISYNTH_UNITY_CLI)
-  list(LENGTH HELISYNTH_CLI_SOURCES cli_count)
-  math(EXPR cli_batch "(${cli_count} + 1) / 2")
-  set_target_properties(helisynth_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${cli_batch})
-endif()
+# The objects of the command line need the core's headers, not its archive: they compile while
+# the core does (on 2 cores, the last core TUs and the command line's batches overlap).
+set_target_properties(helisynth_cli PROPERTIES OPTIMIZE_DEPENDENCIES ON)
 add_executable(helisynth $<TARGET_OBJECTS:helisynth_cli>)
 target_link_libraries(helisynth PRIVATE helisynth::core CLI11::CLI11 Threads::Threads)
 
 include(${PROJECT_SOURCE_DIR}/cmake/static.cmake)
 include(${PROJECT_SOURCE_DIR}/cmake/pch.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/unity.cmake)
 
 install(TARGETS helisynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helisynth/schemas)
