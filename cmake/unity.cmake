@@ -35,7 +35,8 @@ endif()
 # studies is split in two so that campaign_worst.cpp and nlopt_tune.cpp (each a `Search`), and
 # campaign_verify.cpp and sweep_file.cpp (each a `shown`), are in different groups.
 option(HELISYNTH_UNITY_CORE "Compile the core library's layers as unity groups (cmake/unity.cmake)" ON)
-if(NOT HELISYNTH_UNITY_CORE)
+# Groups (UNITY_BUILD_MODE GROUP) need CMake 3.18; an older CMake would batch the whole core.
+if(NOT HELISYNTH_UNITY_CORE OR CMAKE_VERSION VERSION_LESS 3.18)
   return()
 endif()
 set(helisynth_unity_formats
