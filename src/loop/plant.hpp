@@ -49,19 +49,12 @@ struct Trig {
   double ttheta, sec;         // stheta / ctheta, 1 / ctheta
   double h12, h13, h32, h33;  // sphi ttheta, cphi ttheta, sphi / ctheta, cphi / ctheta
   Trig(double phi, double theta, Arithmetic arithmetic) {
-    if (arithmetic == Arithmetic::Portable) {
-      double s[2], c[2];
-      sin_cos2(phi, theta, s, c);
-      sphi = s[0];
-      stheta = s[1];
-      cphi = c[0];
-      ctheta = c[1];
-    } else {
-      sphi = std::sin(phi);
-      cphi = std::cos(phi);
-      stheta = std::sin(theta);
-      ctheta = std::cos(theta);
-    }
+    double s[2], c[2];
+    sin_cos2(phi, theta, s, c, arithmetic);
+    sphi = s[0];
+    stheta = s[1];
+    cphi = c[0];
+    ctheta = c[1];
     ttheta = stheta / ctheta;
     sec = 1.0 / ctheta;
     h12 = sphi * ttheta;

@@ -38,6 +38,8 @@
 // Below 1.3 ulp against powl (tests/test_portable_math.cpp, whose bound is 3 ulp).
 #include <cmath>
 
+#include "helisynth/closed_loop.hpp"
+
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -175,6 +177,25 @@ inline void sin_cos2(double x0, double x1, double* s, double* c) {
   sin_cos(x0, s[0], c[0]);
   sin_cos(x1, s[1], c[1]);
 #endif
+}
+
+/// sin and cos in a replay's arithmetic: the portable functions above, or the C library's (how
+/// replays were made before integration.arithmetic). The one place that chooses between them.
+inline void sin_cos(double x, double& s, double& c, Arithmetic arithmetic) {
+  if (arithmetic == Arithmetic::Portable) {
+    sin_cos(x, s, c);
+  } else {
+    s = std::sin(x);
+    c = std::cos(x);
+  }
+}
+inline void sin_cos2(double x0, double x1, double* s, double* c, Arithmetic arithmetic) {
+  if (arithmetic == Arithmetic::Portable) {
+    sin_cos2(x0, x1, s, c);
+  } else {
+    sin_cos(x0, s[0], c[0], arithmetic);
+    sin_cos(x1, s[1], c[1], arithmetic);
+  }
 }
 
 /// x^(-1/k) for k = 3 or 5 and x > 0 (see the top of this file); 0 for x = +inf.

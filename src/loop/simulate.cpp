@@ -71,12 +71,7 @@ void fill_channel(const ReferenceChannel& c, int i, double s, double co, Referen
 void reference_channel(const ReferenceChannel& c, double t, int i, ReferenceSample& r, Arithmetic arithmetic) {
   const double arg = c.frequency * t + c.phase;
   double s, co;
-  if (arithmetic == Arithmetic::Portable) {
-    sin_cos(arg, s, co);
-  } else {
-    s = std::sin(arg);
-    co = std::cos(arg);
-  }
+  sin_cos(arg, s, co, arithmetic);
   fill_channel(c, i, s, co, r);
 }
 
@@ -87,20 +82,18 @@ Reference::Reference(const Scenario& scenario, Arithmetic arithmetic)
   }
 }
 
-// The portable arithmetic takes the varying channels' sines two at a time (sin_cos2 gives
-// sin_cos's bits, so the values are reference_at's).
+// The varying channels' sines two at a time (sin_cos2 gives sin_cos's bits, so the values are
+// reference_at's).
 void Reference::at(double t, ReferenceSample& r) const {
   r = constant_;
   int k = 0;
-  if (arithmetic_ == Arithmetic::Portable) {
-    for (; k + 1 < varying_count_; k += 2) {
-      const ReferenceChannel& a = scenario_.reference[static_cast<std::size_t>(varying_[k])];
-      const ReferenceChannel& b = scenario_.reference[static_cast<std::size_t>(varying_[k + 1])];
-      double s[2], co[2];
-      sin_cos2(a.frequency * t + a.phase, b.frequency * t + b.phase, s, co);
-      fill_channel(a, varying_[k], s[0], co[0], r);
-      fill_channel(b, varying_[k + 1], s[1], co[1], r);
-    }
+  for (; k + 1 < varying_count_; k += 2) {
+    const ReferenceChannel& a = scenario_.reference[static_cast<std::size_t>(varying_[k])];
+    const ReferenceChannel& b = scenario_.reference[static_cast<std::size_t>(varying_[k + 1])];
+    double s[2], co[2];
+    sin_cos2(a.frequency * t + a.phase, b.frequency * t + b.phase, s, co, arithmetic_);
+    fill_channel(a, varying_[k], s[0], co[0], r);
+    fill_channel(b, varying_[k + 1], s[1], co[1], r);
   }
   for (; k < varying_count_; ++k) {
     reference_channel(scenario_.reference[static_cast<std::size_t>(varying_[k])], t, varying_[k], r, arithmetic_);
