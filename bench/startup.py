@@ -14,7 +14,12 @@ tests when HELISYNTH_STATIC is on). Each of K rounds runs, in turn:
     of a fresh process: cold caches, and lazy binding in a dynamic binary);
   * the CVXOPT reference process `scripts/reference_lmi.py solve --n 4 --M1 0.2 --M2 0.3` (the
     same LMI, Python start-up, import and solve), and cvxopt.solvers.sdp alone, repeated in this
-    process (as scripts/compare_peers.py --paper-ratio times it).
+    process (as scripts/compare_peers.py --paper-ratio times it);
+  * with --floor FLOOR (bench/ipopt_floor, built with the benchmarks; default: the build tree's
+    when it exists), the floor of an Ipopt-driven process: `FLOOR 0 0 7` (start, Ipopt's option
+    registry, Initialize, exit) and `FLOOR 9 25 7` (the same, then the paper synth's 9 Ipopt calls
+    and 25 Newton iterations on a 7-variable objective that costs nothing to evaluate), so the
+    50x target can be compared with what Ipopt alone leaves for the rest of the process.
 Medians of the K rounds and the ratios the issue asks for. Then, once per binary (not timed):
 LD_DEBUG=statistics of `--version` (the dynamic loader's relocations and its own start-up
 time) and, when `perf` runs here, `perf stat` of `--version` and of the synth (page faults,
@@ -109,9 +114,15 @@ def cvxopt_solver():
     return solve
 
 
-def measure(binaries, runs):
+FLOOR_RUNS = {"floor start (0 calls)": ["0", "0", "7"], "floor path (9 calls, 25 Newton)": ["9", "25", "7"]}
+
+
+def measure(binaries, runs, floor=None):
     med = statistics.median
     times = {"noop": [], "python_process": [], "cvxopt_solve": []}
+    if floor:
+        for k in FLOOR_RUNS:
+            times[k] = []
     for b in binaries:
         times[b + " --version"], times[b + " synth"], times[b + " solve"] = [], [], []
     cvx = cvxopt_solver()
@@ -121,6 +132,12 @@ def measure(binaries, runs):
         noop = noop_binary(tmp)
         for _ in range(runs):
             times["noop"].append(wall([noop], label="noop")[1])
+            if floor:
+                for k, a in FLOOR_RUNS.items():
+                    p, w = wall([floor, *a], label=k)
+                    if p.returncode != 0:
+                        raise SystemExit("%s failed: %s" % (floor, p.stderr.strip()[-300:]))
+                    times[k].append(w)
             for b in binaries:
                 times[b + " --version"].append(wall([b, "--version"], label=b + " --version")[1])
                 p, w = wall(synth_cmd(b, tmp), label=b + " synth")
@@ -143,6 +160,8 @@ def measure(binaries, runs):
                 "cpu_python_process_over_synth_process": cpu["python_process"] / cpu[b + " synth"]}
             out["loader"][b] = ld_statistics(b)
             out["perf"][b] = {"--version": perf_stat([b, "--version"]), "synth": perf_stat(synth_cmd(b, tmp))}
+        if floor:
+            out["ratios"]["floor"] = {k: ms["python_process"] / ms[k] for k in FLOOR_RUNS}
         out["loader"]["noop"] = ld_statistics(noop)
         out["perf"]["noop"] = perf_stat([noop])
     return out
@@ -153,8 +172,12 @@ def main(argv):
     ap.add_argument("binaries", nargs="+")
     ap.add_argument("--runs", type=int, default=15)
     ap.add_argument("--json", action="store_true")
+    default_floor = os.path.join(ROOT, "build", "bench", "ipopt_floor")
+    ap.add_argument("--floor", default=default_floor if os.path.exists(default_floor) else None,
+                    help="bench/ipopt_floor to run in the loop (default: the build tree's, if built)")
     args = ap.parse_args(argv)
-    out = measure([os.path.abspath(b) for b in args.binaries], args.runs)
+    floor = os.path.abspath(args.floor) if args.floor else None
+    out = measure([os.path.abspath(b) for b in args.binaries], args.runs, floor)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -162,6 +185,10 @@ def main(argv):
     for k, v in out["ms"].items():
         print("  %-60s %9.2f   CPU %9.2f" % (k, v, out["cpu_ms"].get(k, float("nan"))))
     for b, r in out["ratios"].items():
+        if b == "floor":
+            for k, v in r.items():
+                print("python process / %s: %.1fx" % (k, v))
+            continue
         print("%s:" % b)
         print("  --version / noop %.2fx; python process / synth process %.1fx; cvxopt solve / cold solve %.1fx"
               % (r["version_over_noop"], r["python_process_over_synth_process"], r["cvxopt_solve_over_cold_solve"]))

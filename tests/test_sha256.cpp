@@ -1,7 +1,11 @@
-// SHA-256 (libcrypto behind sha256_hex) against the FIPS 180-4 / NIST example vectors, and across
-// the padding boundaries.
+// SHA-256 (libcrypto behind sha256_hex) against the FIPS 180-4 / NIST example vectors, across
+// the padding boundaries, and against libcrypto's EVP interface (a second path to the digest:
+// sha256_hex calls SHA256_Init/Update/Final directly, not EVP).
 #include <gtest/gtest.h>
+#include <openssl/evp.h>
 
+#include <cstdint>
+#include <memory>
 #include <string>
 
 #include "helisynth/sha256.hpp"
@@ -58,6 +62,39 @@ TEST(Sha256, BytesAboveSevenBitsAreHashedUnsigned) {
   // std::string's char may be signed; the digest must depend on the byte values only.
   EXPECT_EQ(sha256_hex(std::string(1, '\xff')),
             "a8100ae6aa1940d0b663bb31cd466142ebbdbd5187131b92d93818987832eb89");
+}
+
+std::string evp_sha256_hex(const std::string& data) {
+  const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), &EVP_MD_CTX_free);
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1 ||
+      EVP_DigestUpdate(ctx.get(), data.data(), data.size()) != 1 ||
+      EVP_DigestFinal_ex(ctx.get(), digest, &length) != 1) {
+    return "EVP failed";
+  }
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 0x0f];
+  }
+  return hex;
+}
+
+// Every length from 0 to 300 bytes (all padding cases, several blocks) of pseudo-random bytes,
+// and a 3 MB message, give EVP's digest.
+TEST(Sha256, AgreesWithLibcryptoEvp) {
+  std::uint64_t state = 0x9e3779b97f4a7c15u;
+  std::string message;
+  for (int length = 0; length <= 300; ++length) {
+    EXPECT_EQ(sha256_hex(message), evp_sha256_hex(message)) << "length " << length;
+    state = state * 6364136223846793005u + 1442695040888963407u;
+    message += static_cast<char>(state >> 56);
+  }
+  std::string big(3u << 20, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>((i * 2654435761u) >> 13);
+  EXPECT_EQ(sha256_hex(big), evp_sha256_hex(big));
 }
 
 }  // namespace

@@ -1,35 +1,36 @@
-// SHA-256 from OpenSSL's libcrypto (EVP digest API): the certificate digest comes from a vetted
-// implementation. This is the only file that includes OpenSSL.
+// SHA-256 from OpenSSL's libcrypto: the certificate digest comes from a vetted implementation.
+// This is the only file that includes OpenSSL.
+//
+// The digest is computed by libcrypto's SHA-256 routines themselves (SHA256_Init/Update/Final),
+// not through the EVP interface. EVP_DigestInit_ex fetches the algorithm from a provider, and
+// the first fetch of a process initialises the default provider and its tables of every
+// algorithm: ~5% of a paper synth process (perf), for one 2 KB digest; and linking EVP pulled
+// the providers' code and tables into the static binary (41.6 -> 37.2 MB, 16,600 fewer
+// relocations for the loader, 100 fewer page faults of every start-up; docs/PERFORMANCE.md).
+// The routines are the same code the default provider calls (OpenSSL 3 marks them deprecated
+// in favour of EVP, and keeps them); tests/test_sha256.cpp checks them against FIPS 180-4's
+// vectors and against EVP's answer. No configuration file or provider takes part: the digest
+// verify compares cannot be changed by an openssl.cnf outside the tool.
+#define OPENSSL_SUPPRESS_DEPRECATED
 #include "helisynth/sha256.hpp"
 
-#include <memory>
 #include <stdexcept>
 
-#include <openssl/crypto.h>
-#include <openssl/evp.h>
+#include <openssl/sha.h>
 
 namespace helisynth {
 
 std::string sha256_hex(std::string_view data) {
-  // libcrypto's default initialisation reads openssl.cnf (OPENSSL_CONF or the system file),
-  // which may load other providers: a file outside the tool would take part in the digest
-  // verify compares, and reading it is most of the digest's cost (~1 ms a process). The
-  // built-in default provider's SHA-256 is all that is needed.
-  static const bool initialised = OPENSSL_init_crypto(OPENSSL_INIT_NO_LOAD_CONFIG, nullptr) == 1;
-  if (!initialised) throw std::runtime_error("libcrypto failed to initialise");
-  const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(),
-                                                                    &EVP_MD_CTX_free);
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  // These fail only when libcrypto cannot allocate, which is not bad input.
-  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1 ||
-      EVP_DigestUpdate(ctx.get(), data.data(), data.size()) != 1 ||
-      EVP_DigestFinal_ex(ctx.get(), digest, &length) != 1) {
+  SHA256_CTX ctx;
+  unsigned char digest[SHA256_DIGEST_LENGTH];
+  // These return 0 only for a null argument.
+  if (SHA256_Init(&ctx) != 1 || SHA256_Update(&ctx, data.data(), data.size()) != 1 ||
+      SHA256_Final(digest, &ctx) != 1) {
     throw std::runtime_error("libcrypto SHA-256 failed");
   }
   static constexpr char kHex[] = "0123456789abcdef";
-  std::string hex(2 * length, '0');
-  for (unsigned int i = 0; i < length; ++i) {
+  std::string hex(2 * SHA256_DIGEST_LENGTH, '0');
+  for (int i = 0; i < SHA256_DIGEST_LENGTH; ++i) {
     hex[2 * i] = kHex[digest[i] >> 4];
     hex[2 * i + 1] = kHex[digest[i] & 0x0f];
   }

@@ -1,0 +1,154 @@
+// The least a process can do that uses Ipopt as a Newton engine the way helisynth's barrier
+// path does (issue 18: is a paper synth process 50x faster than the CVXOPT reference process
+// reachable at all?). bench/startup.py runs it in the same loop as the synth and the Python
+// process:
+//
+//     ipopt_floor CALLS ITERATIONS DIMENSION
+//
+// starts, registers Ipopt's options (IpoptApplicationFactory), sets them as NewtonEngine does
+// (print level 0, exact Hessian, no scaling, the dense LDL^T of dense_linear_solver.hpp in
+// MA27's slot), runs Initialize(""), then CALLS (Re)OptimizeTNLP calls that take ITERATIONS
+// Newton iterations in all (spread evenly, at least one each), and exits. Nothing is read or
+// written. The objective is the cheapest there is, f(z) = |z - a_k|^2 / 2 in DIMENSION
+// variables with a new a_k per call, and Ipopt is given twice its Hessian: each full Newton
+// step (accepted by the line search: f decreases) halves the gradient, so a call runs until
+// its max_iter (its iterations' count; a call of one iteration converges instead). Ipopt's
+// getrusage calls are answered with zeros (cheaper than helisynth's clock). So every cost here
+// is a lower bound on the same item in a synth process, whose path makes 9 Ipopt calls and 25
+// Newton iterations on the 7-variable phase-1 system of the paper's LMI (its n = 1 reduction:
+// 6 variables and t).
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "solver/ipopt/dense_linear_solver.hpp"
+
+namespace {
+
+class Quadratic : public Ipopt::TNLP {
+ public:
+  explicit Quadratic(int n) : a_(static_cast<std::size_t>(n), 0.0), z_(static_cast<std::size_t>(n), 0.0) {}
+  void set_hessian_scale(double h) { hessian_scale_ = h; }
+  void shift(double s) {
+    for (std::size_t i = 0; i < a_.size(); ++i) a_[i] = s * static_cast<double>(i + 1);
+  }
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
+    n = static_cast<Ipopt::Index>(a_.size());
+    m = 0;
+    nnz_jac_g = 0;
+    nnz_h_lag = n * (n + 1) / 2;
+    index_style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index, Ipopt::Number*,
+                       Ipopt::Number*) override {
+    for (Ipopt::Index i = 0; i < n; ++i) {
+      x_l[i] = -2e19;
+      x_u[i] = 2e19;
+    }
+    return true;
+  }
+  bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*,
+                          Ipopt::Index, bool, Ipopt::Number*) override {
+    std::memcpy(x, z_.data(), sizeof(double) * static_cast<std::size_t>(n));
+    return true;
+  }
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
+    obj = 0.0;
+    for (Ipopt::Index i = 0; i < n; ++i) obj += 0.5 * (x[i] - a_[static_cast<std::size_t>(i)]) * (x[i] - a_[static_cast<std::size_t>(i)]);
+    return true;
+  }
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
+    for (Ipopt::Index i = 0; i < n; ++i) g[i] = x[i] - a_[static_cast<std::size_t>(i)];
+    return true;
+  }
+  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override { return true; }
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index*,
+                  Ipopt::Index*, Ipopt::Number*) override {
+    return true;
+  }
+  bool eval_h(Ipopt::Index n, const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
+              Ipopt::Number* values) override {
+    Ipopt::Index k = 0;
+    for (Ipopt::Index i = 0; i < n; ++i)
+      for (Ipopt::Index j = 0; j <= i; ++j, ++k) {
+        if (values == nullptr) {
+          iRow[k] = i;
+          jCol[k] = j;
+        } else {
+          values[k] = i == j ? hessian_scale_ * obj_factor : 0.0;
+        }
+      }
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
+                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
+                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    std::memcpy(z_.data(), x, sizeof(double) * static_cast<std::size_t>(n));
+  }
+
+ private:
+  std::vector<double> a_, z_;
+  double hessian_scale_ = 1.0;
+};
+
+}  // namespace
+
+// Ipopt's timing reads (about 90 getrusage calls per iteration) cost nothing here.
+extern "C" int getrusage(__rusage_who_t, struct rusage* usage) noexcept {
+  std::memset(usage, 0, sizeof *usage);
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: ipopt_floor CALLS ITERATIONS DIMENSION\n");
+    return 2;
+  }
+  const int calls = std::atoi(argv[1]);
+  const int total = std::atoi(argv[2]);
+  const int dimension = std::atoi(argv[3]);
+  if (calls < 0 || total < calls || dimension < 1) {
+    std::fprintf(stderr, "ipopt_floor: 0 <= CALLS <= ITERATIONS and DIMENSION >= 1\n");
+    return 2;
+  }
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  auto& opt = *app->Options();
+  opt.SetIntegerValue("print_level", 0);
+  opt.SetStringValue("sb", "yes");
+  opt.SetStringValue("hessian_approximation", "exact");
+  opt.SetStringValue("nlp_scaling_method", "none");
+  opt.SetIntegerValue("min_refinement_steps", 0);
+  opt.SetNumericValue("tiny_step_tol", 1e-13);
+  helisynth::detail::register_dense_linear_solver();
+  opt.SetStringValue("linear_solver", "ma27");
+  opt.SetStringValue("linear_system_scaling", "none");
+  opt.SetNumericValue("ma27_la_init_factor", 1.0);
+  opt.SetNumericValue("ma27_liw_init_factor", 1.0);
+  if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) return 1;
+  Ipopt::SmartPtr<Quadratic> nlp = new Quadratic(dimension);
+  const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(GetRawPtr(nlp));
+  int iterations = 0;
+  opt.SetNumericValue("tol", 1e-10);
+  opt.SetNumericValue("dual_inf_tol", 1e-10);
+  opt.SetIntegerValue("acceptable_iter", 0);  // no early 'acceptable' stop
+  for (int k = 0; k < calls; ++k) {
+    const int these = total / calls + (k < total % calls ? 1 : 0);
+    nlp->set_hessian_scale(these == 1 ? 1.0 : 2.0);
+    opt.SetIntegerValue("max_iter", these);
+    nlp->shift(1.0 / (k + 1));
+    const Ipopt::ApplicationReturnStatus status = k == 0 ? app->OptimizeTNLP(tnlp) : app->ReOptimizeTNLP(tnlp);
+    if (status != Ipopt::Solve_Succeeded && status != Ipopt::Maximum_Iterations_Exceeded) return 1;
+    iterations += app->Statistics()->IterationCount();
+  }
+  std::printf("%d\n", iterations);
+  return 0;
+}
