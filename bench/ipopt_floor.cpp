@@ -5,9 +5,9 @@
 //
 //     ipopt_floor CALLS ITERATIONS DIMENSION
 //
-// starts, registers Ipopt's options (IpoptApplicationFactory), sets them as NewtonEngine does
-// (print level 0, exact Hessian, no scaling, the dense LDL^T of dense_linear_solver.hpp in
-// MA27's slot), runs Initialize(""), then CALLS (Re)OptimizeTNLP calls that take ITERATIONS
+// starts, registers Ipopt's options (IpoptApplicationFactory), sets them with NewtonEngine's own
+// set_engine_options (default settings: print level 0, exact Hessian, no scaling, the dense
+// LDL^T of dense_linear_solver.hpp in MA27's slot), runs Initialize(""), then CALLS (Re)OptimizeTNLP calls that take ITERATIONS
 // Newton iterations in all (spread evenly, at least one each), and exits. Nothing is read or
 // written. The objective is the cheapest there is, f(z) = |z - a_k|^2 / 2 in DIMENSION
 // variables with a new a_k per call, and Ipopt is given twice its Hessian: each full Newton
@@ -27,7 +27,7 @@
 #include <cstring>
 #include <vector>
 
-#include "solver/ipopt/dense_linear_solver.hpp"
+#include "solver/ipopt/engine_options.hpp"
 
 namespace {
 
@@ -122,17 +122,7 @@ int main(int argc, char** argv) {
   }
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto& opt = *app->Options();
-  opt.SetIntegerValue("print_level", 0);
-  opt.SetStringValue("sb", "yes");
-  opt.SetStringValue("hessian_approximation", "exact");
-  opt.SetStringValue("nlp_scaling_method", "none");
-  opt.SetIntegerValue("min_refinement_steps", 0);
-  opt.SetNumericValue("tiny_step_tol", 1e-13);
-  helisynth::detail::register_dense_linear_solver();
-  opt.SetStringValue("linear_solver", "ma27");
-  opt.SetStringValue("linear_system_scaling", "none");
-  opt.SetNumericValue("ma27_la_init_factor", 1.0);
-  opt.SetNumericValue("ma27_liw_init_factor", 1.0);
+  helisynth::detail::set_engine_options(opt, helisynth::NewtonEngineSettings{});  // as every NewtonEngine
   if (app->Initialize(std::string()) != Ipopt::Solve_Succeeded) return 1;
   Ipopt::SmartPtr<Quadratic> nlp = new Quadratic(dimension);
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(GetRawPtr(nlp));

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "solver/barrier.hpp"
-#include "solver/ipopt/dense_linear_solver.hpp"
+#include "solver/ipopt/engine_options.hpp"
 #include "solver/ipopt/ipopt_clock.hpp"
 #include "solver/newton_engine.hpp"
 
@@ -165,40 +165,12 @@ struct NewtonEngine::Backend {
 };
 
 NewtonEngine::NewtonEngine(const NewtonEngineSettings& settings) : backend_(std::make_unique<Backend>()) {
-  const bool verbose = settings.verbose;
-  const LinearSolver linear_solver = settings.linear_solver;
   // Initialize() parses options and sets up the journals, which costs more than a centring
   // step of a small LMI: do it once per solve. The per-call tolerances are set in minimise();
   // OptimizeTNLP reads the options anew on every call.
   backend_->app = IpoptApplicationFactory();
   backend_->app->RethrowNonIpoptException(false);
-  auto& opt = *backend_->app->Options();
-  opt.SetIntegerValue("print_level", verbose ? 5 : 0);
-  opt.SetStringValue("sb", "yes");
-  opt.SetStringValue("hessian_approximation", "exact");
-  opt.SetStringValue("nlp_scaling_method", "none");
-  opt.SetIntegerValue("min_refinement_steps", 0);
-  // A Newton direction below 1e-13 relative to every component is rounding noise (at the
-  // last centre S_k has condition ~1/mu); Ipopt's default, 10 eps, let the last centring of a
-  // near-boundary LMI cycle at that floor for 200 iterations (its watchdog and line search
-  // turning over steps of ~7e-14). Two such directions in a row end the call, which reports
-  // "Newton step below rounding level" (docs/PERFORMANCE.md).
-  opt.SetNumericValue("tiny_step_tol", 1e-13);
-  if (linear_solver == LinearSolver::Dense) {
-    // Ipopt's MA27 slot, filled with the dense factorisation of dense_linear_solver.hpp; the
-    // workspace it asks for is exact, so no headroom (the factors alone, n^2 doubles).
-    register_dense_linear_solver();
-    opt.SetStringValue("linear_solver", "ma27");
-    opt.SetStringValue("linear_system_scaling", "none");
-    opt.SetNumericValue("ma27_la_init_factor", 1.0);
-    opt.SetNumericValue("ma27_liw_init_factor", 1.0);
-  } else {
-    opt.SetStringValue("linear_solver", "mumps");
-    // MUMPS allocates its workspace with this much headroom (percent) on every factorisation;
-    // the default 1000 makes allocation and page faults dominate a small dense system.
-    // Measured: ~15% less time, the same Newton iteration counts (docs/PERFORMANCE.md).
-    opt.SetIntegerValue("mumps_mem_percent", 5);
-  }
+  set_engine_options(*backend_->app->Options(), settings);
   // Initialize() without an argument reads ./ipopt.opt from the current folder, so a stray
   // file there would change the solver (and a verdict) behind the user's back. "" skips it.
   backend_->ready = backend_->app->Initialize(std::string()) == Ipopt::Solve_Succeeded;
