@@ -19,84 +19,40 @@
 // 6 variables and t).
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
-#include <IpTNLP.hpp>
 #include <sys/resource.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <vector>
 
 #include "solver/ipopt/engine_options.hpp"
+#include "solver/ipopt/unconstrained_nlp.hpp"
 
 namespace {
 
-class Quadratic : public Ipopt::TNLP {
+class Quadratic : public helisynth::detail::UnconstrainedNlp {
  public:
-  explicit Quadratic(int n) : a_(static_cast<std::size_t>(n), 0.0), z_(static_cast<std::size_t>(n), 0.0) {}
+  explicit Quadratic(int n) : UnconstrainedNlp(n), a_(Eigen::VectorXd::Zero(n)) {}
   void set_hessian_scale(double h) { hessian_scale_ = h; }
-  void shift(double s) {
-    for (std::size_t i = 0; i < a_.size(); ++i) a_[i] = s * static_cast<double>(i + 1);
-  }
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
-    n = static_cast<Ipopt::Index>(a_.size());
-    m = 0;
-    nnz_jac_g = 0;
-    nnz_h_lag = n * (n + 1) / 2;
-    index_style = C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index, Ipopt::Number*,
-                       Ipopt::Number*) override {
-    for (Ipopt::Index i = 0; i < n; ++i) {
-      x_l[i] = -2e19;
-      x_u[i] = 2e19;
-    }
-    return true;
-  }
-  bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*,
-                          Ipopt::Index, bool, Ipopt::Number*) override {
-    std::memcpy(x, z_.data(), sizeof(double) * static_cast<std::size_t>(n));
-    return true;
-  }
+  void shift(double s) { a_ = s * Eigen::VectorXd::LinSpaced(a_.size(), 1.0, static_cast<double>(a_.size())); }
   bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
-    obj = 0.0;
-    for (Ipopt::Index i = 0; i < n; ++i) obj += 0.5 * (x[i] - a_[static_cast<std::size_t>(i)]) * (x[i] - a_[static_cast<std::size_t>(i)]);
+    obj = 0.5 * (Eigen::Map<const Eigen::VectorXd>(x, n) - a_).squaredNorm();
     return true;
   }
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
-    for (Ipopt::Index i = 0; i < n; ++i) g[i] = x[i] - a_[static_cast<std::size_t>(i)];
+    Eigen::Map<Eigen::VectorXd>(g, n) = Eigen::Map<const Eigen::VectorXd>(x, n) - a_;
     return true;
-  }
-  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override { return true; }
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index*,
-                  Ipopt::Index*, Ipopt::Number*) override {
-    return true;
-  }
-  bool eval_h(Ipopt::Index n, const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Index,
-              const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
-              Ipopt::Number* values) override {
-    Ipopt::Index k = 0;
-    for (Ipopt::Index i = 0; i < n; ++i)
-      for (Ipopt::Index j = 0; j <= i; ++j, ++k) {
-        if (values == nullptr) {
-          iRow[k] = i;
-          jCol[k] = j;
-        } else {
-          values[k] = i == j ? hessian_scale_ * obj_factor : 0.0;
-        }
-      }
-    return true;
-  }
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
-                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    std::memcpy(z_.data(), x, sizeof(double) * static_cast<std::size_t>(n));
   }
 
  private:
-  std::vector<double> a_, z_;
+  bool hessian_lower(const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Number* values) override {
+    Ipopt::Index k = 0;
+    for (Ipopt::Index i = 0; i < dimension(); ++i)
+      for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = i == j ? hessian_scale_ * obj_factor : 0.0;
+    return true;
+  }
+
+  Eigen::VectorXd a_;
   double hessian_scale_ = 1.0;
 };
 

@@ -1,8 +1,7 @@
 // The Newton engine: Ipopt minimising one centring objective (unconstrained, exact
-// Hessian). This is the only file that includes Ipopt.
+// Hessian). Only the files of this folder include Ipopt.
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
-#include <IpTNLP.hpp>
 #include <IpoptConfig.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -16,6 +15,7 @@
 #include "solver/barrier.hpp"
 #include "solver/ipopt/engine_options.hpp"
 #include "solver/ipopt/ipopt_clock.hpp"
+#include "solver/ipopt/unconstrained_nlp.hpp"
 #include "solver/newton_engine.hpp"
 
 namespace helisynth::detail {
@@ -47,42 +47,15 @@ class IpoptClockScope {
 // cut the step back. The start point z0 is strictly inside. With no constraints and no
 // bounds Ipopt's own barrier is inactive and each iteration is a (line-searched,
 // inertia-checked) Newton step on phi.
-class CentringNlp : public Ipopt::TNLP {
+class CentringNlp : public UnconstrainedNlp {
  public:
-  explicit CentringNlp(int dimension) : n_(dimension) {}
+  explicit CentringNlp(int dimension) : UnconstrainedNlp(dimension) {}
 
   /// The objective and start point of the next (Re)OptimizeTNLP call.
   void reset(BarrierFunction& f, const Eigen::VectorXd& z0) {
     f_ = &f;
-    z_ = z0;
+    set_point(z0);
     valid_ = false;
-  }
-  int dimension() const { return n_; }
-
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
-    n = n_;
-    m = 0;
-    nnz_jac_g = 0;
-    nnz_h_lag = n * (n + 1) / 2;
-    index_style = C_STYLE;
-    return true;
-  }
-
-  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index, Ipopt::Number*,
-                       Ipopt::Number*) override {
-    for (Ipopt::Index i = 0; i < n; ++i) {
-      x_l[i] = -2e19;  // below nlp_lower_bound_inf: no bound
-      x_u[i] = 2e19;
-    }
-    return true;
-  }
-
-  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*,
-                          Ipopt::Index, bool, Ipopt::Number*) override {
-    if (!init_x) return false;
-    for (Ipopt::Index i = 0; i < n; ++i) x[i] = z_[i];
-    return true;
   }
 
   bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj) override {
@@ -98,44 +71,18 @@ class CentringNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override { return true; }
-
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index*,
-                  Ipopt::Index*, Ipopt::Number*) override {
-    return true;
-  }
-
-  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index,
-              const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
-              Ipopt::Number* values) override {
-    if (values == nullptr) {  // structure: dense lower triangle
-      Ipopt::Index k = 0;
-      for (Ipopt::Index i = 0; i < n; ++i)
-        for (Ipopt::Index j = 0; j <= i; ++j, ++k) {
-          iRow[k] = i;
-          jCol[k] = j;
-        }
-      return true;
-    }
+ private:
+  bool hessian_lower(const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Number* values) override {
     if (!refresh(x, new_x)) return false;
     const Eigen::MatrixXd& H = f_->hessian();  // symmetric, both triangles stored
     Ipopt::Index k = 0;
-    for (Ipopt::Index i = 0; i < n; ++i) {  // row i of the lower triangle = column i's head
+    for (Ipopt::Index i = 0; i < dimension(); ++i) {  // row i of the lower triangle = column i's head
       const double* column = H.col(i).data();
       for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * column[j];
     }
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
-                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    z_ = Eigen::Map<const Eigen::VectorXd>(x, n);
-  }
-
-  const Eigen::VectorXd& solution() const { return z_; }
-
- private:
   // Ipopt's new_x says whether x changed since the last call; an evaluation error leaves
   // the function object without a valid point, so track validity ourselves.
   bool refresh(const Ipopt::Number* x, bool new_x) {
@@ -143,9 +90,7 @@ class CentringNlp : public Ipopt::TNLP {
     return valid_;
   }
 
-  int n_;
   BarrierFunction* f_ = nullptr;
-  Eigen::VectorXd z_;
   bool valid_ = false;
 };
 
@@ -213,7 +158,7 @@ NewtonOutcome NewtonEngine::minimise(BarrierFunction& f, const Eigen::VectorXd& 
     IpoptClockScope clock;
     status = again ? app->ReOptimizeTNLP(tnlp) : app->OptimizeTNLP(tnlp);
   }
-  out.z = nlp->solution();
+  out.z = nlp->point();
   Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   if (IsValid(stats)) out.iterations = stats->IterationCount();
   // The one place Ipopt's return codes map to ours. An acceptable point counts as centred:
