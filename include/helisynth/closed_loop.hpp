@@ -56,6 +56,19 @@ struct IntegrationInfo {
   Arithmetic arithmetic = Arithmetic::Portable;  // read as libm when a summary records none
 };
 
+/// The settings that repeat a recorded integration: its method, tolerances, step and
+/// arithmetic (the law and max_steps are not recorded and keep their defaults). verify's replay
+/// and a campaign over a certificate both replay the way synth did.
+inline SimulationSettings repeat_settings(const IntegrationInfo& recorded) {
+  SimulationSettings set;
+  set.integrator = recorded.method;
+  set.rtol = recorded.rtol;
+  set.atol = recorded.atol;
+  set.step = recorded.step;
+  set.arithmetic = recorded.arithmetic;
+  return set;
+}
+
 /// The reference xd, xd', xd'' at every sample time of a scenario (its reference, step and
 /// horizon), computed once by sample_reference() so that the replays of a campaign share it.
 /// Defined in src/loop/integrator.hpp.

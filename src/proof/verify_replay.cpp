@@ -81,13 +81,7 @@ std::optional<SimulationSettings> recorded_settings(const Certificate& cert, std
     why = "the certificate records no replay summary";
     return std::nullopt;
   }
-  const IntegrationInfo& in = cert.replay->integration;
-  SimulationSettings set;
-  set.integrator = in.method;
-  set.rtol = in.rtol;
-  set.atol = in.atol;
-  set.step = in.step;
-  set.arithmetic = in.arithmetic;
+  const SimulationSettings set = repeat_settings(cert.replay->integration);
   if (!(set.rtol > 0 && set.rtol <= kLoosestReplayRtol && set.atol > 0 &&
         set.atol <= kLoosestReplayAtol && std::isfinite(set.step) && set.step >= 0)) {
     why = "recorded integration settings (rtol " + detail::sci3(set.rtol) + ", atol " + detail::sci3(set.atol) +

@@ -36,12 +36,7 @@ CampaignSource from_certificate(const json& j, const std::string& file) {
   s.eps2 = cert.decision.epsilon[1];
   if (cert.replay) {
     // The settings the certificate's own replay used: a campaign replays the way synth did.
-    const IntegrationInfo& in = cert.replay->integration;
-    s.settings.integrator = in.method;
-    s.settings.rtol = in.rtol;
-    s.settings.atol = in.atol;
-    s.settings.step = in.step;
-    s.settings.arithmetic = in.arithmetic;
+    s.settings = repeat_settings(cert.replay->integration);
   }
   return s;
 }
