@@ -172,6 +172,9 @@ struct SimulationSummary {
 };
 
 nlohmann::json to_json(const SimulationSummary& s);
+/// The settings that change a replay's numbers: integrator, rtol, atol, step, max_steps and
+/// arithmetic (the law is the problem's), as the sweep and campaign digests record them.
+nlohmann::json integration_identity(const SimulationSettings& s);
 /// Reads what to_json writes (src/summary_json.cpp); InputError with the pointer inside `j`.
 SimulationSummary summary_from_json(const nlohmann::json& j);
 

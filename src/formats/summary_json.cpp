@@ -19,6 +19,11 @@ void field(const json& j, const std::string& pointer, T& out, bool required = fa
 
 }  // namespace
 
+json integration_identity(const SimulationSettings& s) {
+  return {{"integrator", s.integrator}, {"rtol", s.rtol}, {"atol", s.atol}, {"step", s.step},
+          {"max_steps", s.max_steps}, {"arithmetic", s.arithmetic}};
+}
+
 json to_json(const SimulationSummary& s) {
   json failure = nullptr;
   if (s.failure) {

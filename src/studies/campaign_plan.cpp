@@ -170,11 +170,10 @@ json CampaignPlan::header() const {
                     {"lo", element_json(r.lo, r.array)}, {"hi", element_json(r.hi, r.array)}});
   }
   const SimulationSettings& s = source_.settings;
-  json integration = {{"integrator", s.integrator}, {"rtol", s.rtol}, {"atol", s.atol}, {"step", s.step},
-                      {"max_steps", s.max_steps}};
+  json integration = integration_identity(s);
   // Campaigns in libm's arithmetic (of a certificate that records none) have the header, and so
   // the digest, that they had before the setting existed.
-  if (s.arithmetic != Arithmetic::Libm) integration["arithmetic"] = s.arithmetic;
+  if (s.arithmetic == Arithmetic::Libm) integration.erase("arithmetic");
   const json probability = options_.probability ? json(*options_.probability) : json(nullptr);
   // Everything that changes a record goes into the digest: the nominal problem, the gains and
   // eps1, eps2, the keys and ranges, the seed, the sample count and the integration.

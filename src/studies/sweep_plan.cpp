@@ -73,8 +73,7 @@ json SweepPlan::header() const {
       {"replay", s.replay},
       {"warm", {{"block", options_.warm_block}, {"mu", options_.warm_mu}}},
       {"timeout", options_.timeout},
-      {"replay_settings", {{"integrator", r.integrator}, {"rtol", r.rtol}, {"atol", r.atol}, {"step", r.step},
-                           {"max_steps", r.max_steps}, {"arithmetic", r.arithmetic}}}};
+      {"replay_settings", integration_identity(r)}};
   return {{"helisynth_sweep", 1},
           {"sweep_sha256", sha256_hex(canonical_serialisation(identity))},
           {"problem_sha256", problem_digest(base_)},
