@@ -5,9 +5,10 @@
 # reference liblapack.a), the Fortran runtime, libcrypto, libstdc++ and libgcc. NLopt stays a
 # shared library (Debian has no static one; libnlopt.so.0 needs only libc and libm).
 #
-# Only the executable is linked this way: helisynth_core is the same archive of objects either
-# way, and the tests and benchmarks keep linking it against the shared libraries (faster links,
-# and the development build stays dynamic). The switch is the target property
+# Only the executables that helisynth_link_like_release() names are linked this way (helisynth, and
+# bench/ipopt_floor, which measures a process of the release binary's shape): helisynth_core is the
+# same archive of objects either way, and the tests and the other benchmarks keep linking it
+# against the shared libraries (faster links, and the development build stays dynamic). The switch is the target property
 # HELISYNTH_STATIC_LINK of the executable being linked: the core's link interface picks the
 # static archives or the shared libraries from it.
 #
@@ -18,6 +19,15 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT HELISYNTH_FUZZ AND NOT CMAKE_CXX_
   set(helisynth_static_default ON)
 endif()
 option(HELISYNTH_STATIC "Link the helisynth binary statically against Ipopt, MUMPS, OpenBLAS, libgfortran, libcrypto, libstdc++ (default: ON for Release)" ${helisynth_static_default})
+
+# Links `target` as the release binary is: the static archives, libstdc++ and libgcc when
+# HELISYNTH_STATIC is on; the shared libraries otherwise.
+function(helisynth_link_like_release target)
+  if(HELISYNTH_STATIC)
+    set_property(TARGET ${target} PROPERTY HELISYNTH_STATIC_LINK ON)
+    target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc)
+  endif()
+endfunction()
 
 if(NOT HELISYNTH_STATIC)
   return()
@@ -85,8 +95,7 @@ endforeach()
 list(APPEND new_interface "$<LINK_ONLY:$<${is_static}:${HELISYNTH_STATIC_ARCHIVES}>>")
 set_property(TARGET helisynth_core PROPERTY INTERFACE_LINK_LIBRARIES "${new_interface}")
 
-set_property(TARGET helisynth PROPERTY HELISYNTH_STATIC_LINK ON)
-target_link_options(helisynth PRIVATE -static-libstdc++ -static-libgcc)
+helisynth_link_like_release(helisynth)
 message(STATUS "HELISYNTH_STATIC: helisynth links Ipopt, MUMPS, OpenBLAS (${HELISYNTH_A_OPENBLAS}), libgfortran, libcrypto, libstdc++ statically; NLopt shared")
 
 # The same command line linked against the shared libraries, for the test that compares the two
